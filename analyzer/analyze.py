@@ -1,0 +1,186 @@
+"""One part, end to end: mesh -> faces -> angles -> spectrum -> classes -> strategies.
+
+``analyze_part`` is pure apart from reading the mesh when given a path; everything it
+returns is a frozen dataclass or a read-only numpy array.  Degrees at this interface,
+radians inside.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from .angles import MODELS, Transitions, transition_angles
+from .classes import ClassHierarchy, class_hierarchy
+from .errors import GeometryError
+from .hull import Faces, hull_faces
+from .mass import center_of_mass
+from .meshio import load_mesh
+from .spectrum import Spectrum, angle_spectrum
+from .strategy import Planner, Strategy, from_bits, to_bits
+
+
+@dataclass(frozen=True)
+class PlanParams:
+    """Planner settings (degrees where angles; tolerances documented in README).
+
+    model:            "physical" (edge segment, default) or "paper" (edge line, section 6).
+    coplanar_tol_deg: adjacent hull facets closer than this angle are one face.
+    merge_tol:        hull facets whose planes are this close, relative to the part's
+                      bounding-box diagonal, are one face.
+    angle_tol_deg:    transition angles within this of the smallest of their group are
+                      one level of the spectrum.
+    stable_tol:       the centre of mass's foot within this distance (relative to the
+                      part size) of a face's boundary counts as on it (stable, angle 0).
+    budget:           search steps allowed for the exact shortest-strategy search.
+    """
+
+    model: str = "physical"
+    coplanar_tol_deg: float = 0.01
+    merge_tol: float = 1e-6
+    angle_tol_deg: float = 1e-3
+    stable_tol: float = 1e-9
+    budget: int = 200_000
+
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise ValueError(f"unknown transition model {self.model!r}; choose one of {', '.join(MODELS)}")
+        for name in ("coplanar_tol_deg", "merge_tol", "angle_tol_deg", "stable_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+        if not (isinstance(self.budget, int) and self.budget > 0):
+            raise ValueError(f"budget must be a positive integer, got {self.budget!r}")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Target:
+    """What the user wants the part to rest on: explicit face ids, or every resting face
+    whose outward normal lies within ``tol_deg`` of ``normal`` (mesh coordinates)."""
+
+    faces: tuple = ()
+    normal: tuple | None = None
+    tol_deg: float = 5.0
+
+    @staticmethod
+    def parse(text: str, tol_deg: float = 5.0) -> "Target":
+        """'3,5' (face ids) or 'normal=0,0,-1' (a direction)."""
+        text = text.strip()
+        try:
+            if text.startswith("normal="):
+                vec = tuple(float(v) for v in text[len("normal="):].split(","))
+                if len(vec) != 3 or not np.linalg.norm(vec) > 0:
+                    raise ValueError
+                return Target(normal=vec, tol_deg=tol_deg)
+            return Target(faces=tuple(int(v) for v in text.split(",")))
+        except ValueError:
+            raise ValueError(f"target {text!r}: expected face ids like '3,5' or a direction like 'normal=0,0,-1'") from None
+
+    def resolve(self, faces: Faces, resting: np.ndarray) -> tuple:
+        if self.normal is None:
+            bad = [f for f in self.faces if not 0 <= f < faces.n]
+            if bad:
+                raise ValueError(f"target face ids {bad} do not exist (the part has {faces.n} faces)")
+            return tuple(sorted(set(self.faces)))
+        d = np.asarray(self.normal, dtype=float)
+        d /= np.linalg.norm(d)
+        close = faces.normals @ d >= np.cos(np.radians(self.tol_deg))
+        return tuple(np.flatnonzero(close & resting).tolist())
+
+
+@dataclass(frozen=True)
+class TargetResult:
+    faces: tuple
+    strategy: Strategy | None
+
+
+@dataclass(frozen=True, eq=False)
+class PartPlan:
+    """Everything the planner concludes about one part (see serialize.plan_to_dict)."""
+
+    params: PlanParams
+    faces: Faces
+    com: np.ndarray
+    com_source: str
+    warnings: tuple
+    transitions: Transitions
+    spectrum: Spectrum
+    hierarchy: ClassHierarchy
+    initial: tuple
+    outcomes: tuple  # Strategy per minimal outcome
+    orientable: tuple  # (face, Strategy) pairs
+    target: TargetResult | None = None
+    n_triangles: int = 0
+    watertight: bool = True
+
+
+def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initial=None, target=None) -> PartPlan:
+    """Plan one part.
+
+    mesh_or_path: a path trimesh can read, a ``trimesh.Trimesh``, or an (n, 3) array of
+                  points (taken as the vertices of a convex part).
+    com:          centre of mass override (mesh coordinates); default: the mesh's own.
+    initial:      face ids the part may start on (default: every resting face).
+    target:       a ``Target`` or a string for ``Target.parse``.
+    """
+    params = params or PlanParams()
+    mesh = None
+    if isinstance(mesh_or_path, (str, Path)):
+        mesh = load_mesh(mesh_or_path)
+    elif isinstance(mesh_or_path, trimesh.Trimesh):
+        mesh = mesh_or_path
+    if mesh is not None:
+        points = np.asarray(mesh.vertices, dtype=np.float64)
+    else:
+        points = np.asarray(mesh_or_path, dtype=np.float64)
+        mesh = None
+    faces = hull_faces(points, params.coplanar_tol_deg, params.merge_tol)
+    if mesh is None and com is None:
+        mesh = trimesh.Trimesh(points, process=False).convex_hull
+    c, com_source, warnings = center_of_mass(mesh, faces, com)
+    if not np.all(np.isfinite(c)):
+        raise GeometryError("the centre of mass is not finite")
+    trans = transition_angles(faces, c, params.model, params.stable_tol)
+    spectrum = angle_spectrum(trans.angle, np.radians(params.angle_tol_deg))
+    hier = class_hierarchy(faces.n, trans, spectrum)
+    planner = Planner(hier, spectrum, params.budget)
+
+    resting = hier.recurrent[0]
+    if initial is None:
+        init_bits = planner.resting
+    else:
+        init = sorted(set(int(f) for f in initial))
+        bad = [f for f in init if not (0 <= f < faces.n and resting[f])]
+        if bad or not init:
+            raise ValueError(f"initial faces {bad or init} are not resting faces of the part")
+        init_bits = to_bits(init)
+
+    outcomes = []
+    for o in planner.minimal_outcomes(init_bits):
+        s = planner.shortest(init_bits, o)
+        if s is not None:
+            outcomes.append(s)
+    orientable = tuple((s.outcome[0], s) for s in outcomes if len(s.outcome) == 1)
+
+    target_result = None
+    if target is not None:
+        if isinstance(target, str):
+            target = Target.parse(target)
+        tfaces = target.resolve(faces, resting)
+        strat = planner.shortest(init_bits, to_bits(tfaces)) if tfaces else None
+        target_result = TargetResult(faces=tfaces, strategy=strat)
+        if not tfaces:
+            warnings.append("no resting face matches the target")
+
+    return PartPlan(
+        params=params, faces=faces, com=c, com_source=com_source, warnings=tuple(warnings),
+        transitions=trans, spectrum=spectrum, hierarchy=hier, initial=from_bits(init_bits),
+        outcomes=tuple(outcomes), orientable=orientable, target=target_result,
+        n_triangles=0 if mesh is None else len(mesh.faces),
+        watertight=bool(mesh is not None and mesh.is_watertight),
+    )

@@ -1,0 +1,94 @@
+"""Transition angles theta_ij (paper, section 6), in radians; -inf where the part leaves
+face i with the table flat.
+
+With face i on the table, let h be the centre of mass's height above the face plane and
+p its foot on that plane.  The tilt that carries the gravity line across the edge e_ij is
+atan2(s, h), where s is a distance from p to the edge:
+
+* ``paper``: s is the distance to the edge's *line*, as in section 6; every transition
+  out of an unstable face (p outside the face) is -inf.
+* ``physical`` (default): s is the distance to the edge's *segment*.  Wobbling at tilt
+  theta moves the gravity point from p by h*tan(theta) in a random direction; the part
+  tips across e_ij once that point can leave the face through e_ij, which first happens
+  at the point of the segment nearest p.  Where the perpendicular foot misses the
+  segment (obtuse faces) the line value is too low.  From an unstable face only the
+  edges whose line p lies beyond are -inf; the others use the same segment rule.
+
+Both models agree whenever every perpendicular foot lands inside its edge (e.g. the
+paper's coin).  A face whose foot point lies on its boundary within ``stable_tol``
+(relative to the part size) counts as stable, with transition angle 0 across that edge.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import GeometryError
+from .hull import Faces
+
+MODELS = ("physical", "paper")
+
+
+@dataclass(frozen=True, eq=False)
+class Transitions:
+    """Directed transitions between adjacent faces.
+
+    src, dst: (k,) face ids; every ordered pair of adjacent faces appears once, sorted by
+              (src, dst).
+    angle:    (k,) transition angle in radians in [0, pi/2], or -inf.
+    stable:   (n,) whether the part rests on each face with the table flat.
+    height:   (n,) height of the centre of mass above each face plane.
+    """
+
+    src: np.ndarray
+    dst: np.ndarray
+    angle: np.ndarray
+    stable: np.ndarray
+    height: np.ndarray
+
+
+def transition_angles(faces: Faces, com: np.ndarray, model: str = "physical", stable_tol: float = 1e-9) -> Transitions:
+    """Transition angles of every ordered pair of adjacent faces (radians, -inf allowed)."""
+    if model not in MODELS:
+        raise ValueError(f"unknown transition model {model!r}; choose one of {', '.join(MODELS)}")
+    com = np.asarray(com, dtype=np.float64)
+    height = -(faces.normals @ com + faces.offsets)
+    tol = stable_tol * faces.size
+    if height.min() < -tol:
+        raise GeometryError(
+            f"the centre of mass {np.round(com, 6).tolist()} lies outside the part's convex hull"
+        )
+    height = np.maximum(height, 0.0)
+
+    # Both directions of every undirected edge.
+    e = faces.edges
+    src = np.concatenate([e[:, 0], e[:, 1]])
+    dst = np.concatenate([e[:, 1], e[:, 0]])
+    ends = np.concatenate([faces.edge_ends, faces.edge_ends])
+    a, b = ends[:, 0], ends[:, 1]
+    n_i, n_j = faces.normals[src], faces.normals[dst]
+
+    foot = com + height[src, None] * n_i
+    # In-plane direction pointing from the edge into face i: minus n_j's part in plane i.
+    inward = -(n_j - np.einsum("ij,ij->i", n_j, n_i)[:, None] * n_i)
+    inward /= np.linalg.norm(inward, axis=1)[:, None]
+    s_line = np.einsum("ij,ij->i", foot - a, inward)
+
+    stable = np.ones(faces.n, dtype=bool)
+    np.logical_and.at(stable, src, s_line >= -tol)
+
+    if model == "paper":
+        angle = np.arctan2(np.maximum(s_line, 0.0), height[src])
+        angle[~stable[src]] = -np.inf
+    else:
+        seg = b - a
+        length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-300)
+        t = np.clip(np.einsum("ij,ij->i", foot - a, seg) / length2, 0.0, 1.0)
+        nearest = a + t[:, None] * seg
+        s_seg = np.linalg.norm(foot - nearest, axis=1)
+        angle = np.arctan2(s_seg, height[src])
+        angle[s_line < -tol] = -np.inf
+
+    order = np.lexsort((dst, src))
+    return Transitions(src=src[order], dst=dst[order], angle=angle[order], stable=stable, height=height)

@@ -1,0 +1,219 @@
+"""Convex hull of a part and its merged polygonal faces.
+
+The paper's faces are the faces of the convex hull.  Qhull triangulates them, so a flat
+face of a CAD part comes back as a fan of triangles whose normals are noisy (float32 STL,
+sliver triangles).  We let qhull merge facets by plane *distance* relative to the part's
+size (its option ``C-``), which is robust to that noise, and additionally merge adjacent
+faces whose normals differ by less than ``coplanar_tol_deg`` (its option ``A-``).
+
+Conventions: normals are outward unit vectors; faces are numbered by decreasing area
+(areas equal to 1e-6 relative count as equal), ties broken by the outward normal's z, then
+y, then x component, ascending (so on a cube face 0 is the one facing -z).  Everything
+is in the mesh's own units and coordinates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .errors import GeometryError
+
+
+@dataclass(frozen=True, eq=False)
+class Faces:
+    """The merged faces of a convex hull and their adjacency.
+
+    normals:  (n, 3) outward unit normals.
+    offsets:  (n,) plane offsets d with normals @ x + d == 0 on the face plane.
+    areas:    (n,) face areas.
+    centroids:(n, 3) area centroids.
+    polygons: n arrays (k_i, 3) of the face's corners in counter-clockwise order seen
+              from outside.
+    edges:    (e, 2) pairs (i, j), i < j, of adjacent faces.
+    edge_ends:(e, 2, 3) the two end points of the edge shared by edges[k].
+    size:     the diagonal of the hull's bounding box (the scale for tolerances).
+    """
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    areas: np.ndarray
+    centroids: np.ndarray
+    polygons: tuple
+    edges: np.ndarray
+    edge_ends: np.ndarray
+    size: float
+
+    @property
+    def n(self) -> int:
+        return len(self.areas)
+
+    def volume_centroid(self) -> np.ndarray:
+        """Centre of mass of the solid hull (uniform density), in mesh coordinates."""
+        total = np.zeros(3)
+        volume = 0.0
+        apex = self.centroids.mean(axis=0)
+        for poly in self.polygons:
+            for k in range(1, len(poly) - 1):
+                a, b, c = poly[0] - apex, poly[k] - apex, poly[k + 1] - apex
+                v = np.dot(a, np.cross(b, c)) / 6.0
+                volume += v
+                total += v * (a + b + c) / 4.0
+        return apex + total / volume
+
+
+def hull_faces(
+    vertices: np.ndarray,
+    coplanar_tol_deg: float = 0.01,
+    merge_tol: float = 1e-6,
+) -> Faces:
+    """Merged faces of the convex hull of ``vertices``.
+
+    coplanar_tol_deg: adjacent hull facets whose normals are closer than this angle
+        (degrees) are one face.
+    merge_tol: facets whose planes are within this distance of each other, relative to
+        the bounding-box diagonal, are one face (qhull's centrum pre-merge).
+    """
+    pts = np.asarray(vertices, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
+        raise GeometryError("fewer than 4 vertices: not a solid")
+    if not np.all(np.isfinite(pts)):
+        raise GeometryError("vertices contain NaN or infinite coordinates")
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    size = float(np.linalg.norm(hi - lo))
+    if not size > 0:
+        raise GeometryError("all vertices coincide")
+    # Qhull works on centred, unit-size points so that merge_tol is relative.
+    centre = (lo + hi) / 2.0
+    unit = np.unique((pts - centre) / size, axis=0)
+    options = f"Qt C-{merge_tol:.3g}"
+    if coplanar_tol_deg > 0:
+        options += f" A-{np.cos(np.radians(coplanar_tol_deg)):.15f}"
+    try:
+        hull = ConvexHull(unit, qhull_options=options)
+    except QhullError as exc:
+        raise GeometryError(f"flat or degenerate part (no 3-D hull): {str(exc).splitlines()[0]}") from None
+    if hull.volume < 1e-12:
+        raise GeometryError("flat part: the hull has zero volume")
+    return _merge_facets(hull, centre, size)
+
+
+def _merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
+    """Group qhull's triangles into faces (triangles of one merged facet share its plane)."""
+    eq = hull.equations
+    # Triangles of one merged facet carry identical hyperplanes; group by plane and then
+    # split any group into connected pieces (parallel far-apart planes cannot coincide,
+    # but this keeps the grouping honest).
+    _, plane_id = np.unique(eq, axis=0, return_inverse=True)
+    plane_id = plane_id.ravel()
+    tri = hull.simplices
+    nbr = hull.neighbors
+    group = _connected_groups(plane_id, nbr)
+    n_groups = group.max() + 1
+
+    verts = hull.points * size + centre
+    first = np.full(n_groups, -1)
+    for t in range(len(tri)):
+        if first[group[t]] < 0:
+            first[group[t]] = t
+    normals = eq[first, :3] / np.linalg.norm(eq[first, :3], axis=1)[:, None]
+    # Back to mesh coordinates: n.x_unit + d = 0 with x_unit = (x - centre)/size.
+    offsets = eq[first, 3] * size - normals @ centre
+
+    a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
+    tri_area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    tri_cent = (a + b + c) / 3.0
+    areas = np.bincount(group, tri_area, n_groups)
+    centroids = np.stack([np.bincount(group, tri_area * tri_cent[:, k], n_groups) for k in range(3)], axis=1)
+    centroids /= np.maximum(areas, 1e-300)[:, None]
+
+    # Shared edges: triangle t's edge opposite vertex k borders triangle nbr[t, k].
+    t_idx = np.repeat(np.arange(len(tri)), 3)
+    k_idx = np.tile(np.arange(3), len(tri))
+    other = nbr[t_idx, k_idx]
+    gi, gj = group[t_idx], group[other]
+    boundary = gi < gj
+    e_a = tri[t_idx, (k_idx + 1) % 3][boundary]
+    e_b = tri[t_idx, (k_idx + 2) % 3][boundary]
+    pair = np.stack([gi[boundary], gj[boundary]], axis=1)
+    edges, edge_ends = _edge_segments(pair, verts[e_a], verts[e_b], normals)
+
+    order = _face_order(areas, normals)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    polygons = _polygons(tri, group, verts, normals, n_groups)
+    edges = rank[edges]
+    swap = edges[:, 0] > edges[:, 1]
+    edges[swap] = edges[swap][:, ::-1]
+    eorder = np.lexsort((edges[:, 1], edges[:, 0]))
+    return Faces(
+        normals=normals[order],
+        offsets=offsets[order],
+        areas=areas[order],
+        centroids=centroids[order],
+        polygons=tuple(polygons[i] for i in order),
+        edges=edges[eorder],
+        edge_ends=edge_ends[eorder],
+        size=size,
+    )
+
+
+def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
+    """Label triangles so that two share a label iff they are connected through
+    neighbours on the same plane."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(plane_id)
+    src = np.repeat(np.arange(n), 3)
+    dst = nbr.ravel()
+    same = plane_id[src] == plane_id[dst]
+    graph = coo_matrix((np.ones(same.sum()), (src[same], dst[same])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    # Relabel by first occurrence so labels are deterministic.
+    _, first = np.unique(labels, return_index=True)
+    remap = np.empty(labels.max() + 1, dtype=np.int64)
+    remap[labels[np.sort(first)]] = np.arange(len(first))
+    return remap[labels]
+
+
+def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np.ndarray):
+    """Collapse the collinear triangle edges between two faces into one segment: its
+    ends are the extreme points along the planes' line of intersection."""
+    keys, inv = np.unique(pair, axis=0, return_inverse=True)
+    inv = np.concatenate([inv.ravel(), inv.ravel()])
+    pts = np.concatenate([pa, pb])
+    direction = np.cross(normals[keys[:, 0]], normals[keys[:, 1]])
+    t = np.einsum("ij,ij->i", pts, direction[inv])
+    order = np.lexsort((t, inv))
+    starts = np.searchsorted(inv[order], np.arange(len(keys)))
+    stops = np.append(starts[1:], len(order)) - 1
+    ends = np.stack([pts[order[starts]], pts[order[stops]]], axis=1)
+    return keys, ends
+
+
+def _polygons(tri, group, verts, normals, n_groups):
+    """Corners of each face, counter-clockwise seen from outside."""
+    polys = []
+    members = [[] for _ in range(n_groups)]
+    for t, g in enumerate(group):
+        members[g].append(t)
+    for g in range(n_groups):
+        idx = np.unique(tri[members[g]].ravel())
+        pts = verts[idx]
+        n = normals[g]
+        u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(n, u)
+        c = pts.mean(axis=0)
+        ang = np.arctan2((pts - c) @ v, (pts - c) @ u)
+        polys.append(pts[np.argsort(ang)])
+    return polys
+
+
+def _face_order(areas: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    scale = areas.max()
+    key_area = -np.round(areas / scale * 1e6)
+    nr = np.round(normals, 6)
+    return np.lexsort((nr[:, 0], nr[:, 1], nr[:, 2], key_area))

@@ -1,0 +1,103 @@
+"""The per-part JSON document (a public interface: extend it, never rename a field).
+
+Degrees for every angle, the mesh's own units and coordinates for lengths.  Floats are
+rounded (12 significant digits for geometry, 1e-9 degree for angles) so that the same
+inputs give byte-identical files on any machine, number of workers or backend.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from . import __version__
+from .analyze import PartPlan
+from .strategy import Strategy
+
+SCHEMA_VERSION = 1
+
+
+def _g(x: float) -> float:
+    return float(f"{float(x):.12g}")
+
+
+def _deg(x: float) -> float | None:
+    if not math.isfinite(x):
+        return None
+    return round(math.degrees(x), 9) + 0.0
+
+
+def _vec(v) -> list:
+    return [_g(x) for x in np.asarray(v).tolist()]
+
+
+def _strategy(plan: PartPlan, s: Strategy) -> dict:
+    sp = plan.spectrum
+    return {
+        "strategy": list(s.actions),
+        "tilts_deg": [_deg(sp.tilt[k]) for k in s.actions],
+        "windows_deg": [[_deg(sp.window_lo[k]), _deg(sp.window_hi[k])] for k in s.actions],
+        "min_window_deg": _deg(s.min_window),
+        "length": len(s.actions),
+        "exact": s.exact,
+    }
+
+
+def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
+    """The JSON contract of ``analyzer plan --json`` and of ``parts/<part>.json``."""
+    f, t, sp = plan.faces, plan.transitions, plan.spectrum
+    doc = {
+        "schema_version": SCHEMA_VERSION,
+        "analyzer_version": __version__,
+        "part": part,
+        "model": plan.params.model,
+        "params": plan.params.as_dict(),
+        "com": _vec(plan.com),
+        "com_source": plan.com_source,
+        "warnings": list(plan.warnings),
+        "n_triangles": plan.n_triangles,
+        "watertight": plan.watertight,
+        "faces": [
+            {
+                "id": i,
+                "normal": _vec(f.normals[i]),
+                "area": _g(f.areas[i]),
+                "centroid": _vec(f.centroids[i]),
+                "stable": bool(plan.hierarchy.recurrent[0, i]),
+                "com_height": _g(t.height[i]),
+                "vertices": [_vec(p) for p in f.polygons[i]],
+            }
+            for i in range(f.n)
+        ],
+        "transitions": [
+            {"from": int(a), "to": int(b), "angle_deg": _deg(x), "action": int(k)}
+            for a, b, x, k in zip(t.src.tolist(), t.dst.tolist(), t.angle.tolist(), sp.level_of.tolist())
+        ],
+        "actions": [
+            {
+                "index": k,
+                "angle_deg": None if k == 0 else _deg(sp.levels[k - 1]),
+                "window_deg": [_deg(sp.window_lo[k]), _deg(sp.window_hi[k])],
+                "tilt_deg": _deg(sp.tilt[k]),
+            }
+            for k in range(sp.m + 1)
+        ],
+        "classes": [[list(c) for c in level] for level in plan.hierarchy.classes],
+        "initial": list(plan.initial),
+        "outcomes": [{"faces": list(s.outcome), **_strategy(plan, s)} for s in plan.outcomes],
+        "orientable_faces": [{"face": face, **_strategy(plan, s)} for face, s in plan.orientable],
+    }
+    if plan.target is not None:
+        s = plan.target.strategy
+        doc["target"] = {
+            "faces": list(plan.target.faces),
+            "reachable": s is not None,
+            **({"outcome": list(s.outcome), **_strategy(plan, s)} if s is not None else {}),
+        }
+    return doc
+
+
+def dumps(doc: dict) -> str:
+    """Canonical text of a document (stable key order as built, 1-space indent)."""
+    return json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n"

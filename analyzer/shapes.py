@@ -1,0 +1,104 @@
+"""Parametric test parts with known answers: the paper's polyhedral coin and its
+section-11 variant, boxes, prisms and polytopes from half-spaces.
+
+These build the shipped demo catalog and the tests' meshes (scripts/make_demo_catalog.py);
+nothing here is needed to analyse a real part.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.spatial import HalfspaceIntersection
+
+
+def from_halfspaces(normals, offsets, interior=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
+    """Convex polytope {x : n_i . x <= o_i}, as a watertight outward-wound mesh."""
+    normals = np.asarray(normals, dtype=float)
+    offsets = np.asarray(offsets, dtype=float)
+    hs = np.hstack([normals, -offsets[:, None]])
+    pts = HalfspaceIntersection(hs, np.asarray(interior, dtype=float)).intersections
+    return convex_mesh(pts)
+
+
+def convex_mesh(points) -> trimesh.Trimesh:
+    """Watertight mesh of the convex hull of ``points`` with outward normals."""
+    return trimesh.convex.convex_hull(np.asarray(points, dtype=float))
+
+
+@dataclass(frozen=True)
+class Coin:
+    """The paper's polyhedral coin (sections 5-8): an n-gon prism of apothem ``a`` and
+    thickness 2h, centre of mass offset by ``delta`` towards the bottom face f_{n+1}.
+
+    Closed-form transition angles (radians): eta = pi/n between neighbouring facets,
+    alpha = atan((h+delta)/a) facet -> top f_0, beta = atan((h-delta)/a) facet -> bottom,
+    pi/2 - alpha from the top to a facet, pi/2 - beta from the bottom to a facet.
+    """
+
+    n: int = 24
+    a: float = 1.0
+    h: float = 0.3
+    delta: float = 0.05
+
+    @property
+    def com(self) -> tuple:
+        return (0.0, 0.0, -self.delta)
+
+    @property
+    def angles(self) -> dict:
+        alpha = np.arctan((self.h + self.delta) / self.a)
+        beta = np.arctan((self.h - self.delta) / self.a)
+        return {"eta": np.pi / self.n, "beta": beta, "alpha": alpha,
+                "top_to_facet": np.pi / 2 - alpha, "bottom_to_facet": np.pi / 2 - beta}
+
+    def side_normals(self) -> np.ndarray:
+        t = 2 * np.pi * (np.arange(self.n) + 0.5) / self.n
+        return np.stack([np.cos(t), np.sin(t), np.zeros(self.n)], axis=1)
+
+    def mesh(self) -> trimesh.Trimesh:
+        normals = np.vstack([self.side_normals(), [[0, 0, 1], [0, 0, -1]]])
+        offsets = np.concatenate([np.full(self.n, self.a), [self.h, self.h]])
+        return from_halfspaces(normals, offsets)
+
+
+@dataclass(frozen=True)
+class SplitCoin(Coin):
+    """Section 11: the coin's bottom face replaced by two nearly coplanar, unsymmetric
+    faces meeting in a ridge at x = ``ridge``, tilted by ``tilt_a`` (the larger, x < ridge)
+    and ``tilt_b`` degrees.  Both rest stably; only a wobble up to the two-face class and
+    then down to a tilt that tells them apart leaves one of them."""
+
+    ridge: float = 0.01
+    tilt_a: float = 1.0
+    tilt_b: float = 4.0
+
+    def mesh(self) -> trimesh.Trimesh:
+        ga, gb = np.radians(self.tilt_a), np.radians(self.tilt_b)
+        na = np.array([-np.sin(ga), 0.0, -np.cos(ga)])
+        nb = np.array([np.sin(gb), 0.0, -np.cos(gb)])
+        on_ridge = np.array([self.ridge, 0.0, -self.h])
+        normals = np.vstack([self.side_normals(), [[0, 0, 1]], na, nb])
+        offsets = np.concatenate([np.full(self.n, self.a), [self.h, na @ on_ridge, nb @ on_ridge]])
+        return from_halfspaces(normals, offsets)
+
+
+def box(x: float = 1.0, y: float = 1.0, z: float = 1.0) -> trimesh.Trimesh:
+    """An axis-aligned box centred at the origin."""
+    return trimesh.creation.box(extents=(x, y, z))
+
+
+def prism(sides: int, radius: float, height: float) -> trimesh.Trimesh:
+    """A right prism over a regular polygon (circumradius ``radius``), centred at the origin."""
+    t = 2 * np.pi * np.arange(sides) / sides
+    ring = np.stack([radius * np.cos(t), radius * np.sin(t)], axis=1)
+    pts = np.vstack([np.c_[ring, np.full(sides, -height / 2)], np.c_[ring, np.full(sides, height / 2)]])
+    return convex_mesh(pts)
+
+
+def random_polytope(rng: np.random.Generator, n_points: int = 12) -> np.ndarray:
+    """Vertices of a random convex polytope: points on a jittered ellipsoid."""
+    p = rng.normal(size=(n_points, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    return p * rng.uniform(0.5, 1.5, size=3)

@@ -1,0 +1,64 @@
+"""The angle spectrum: distinct transition angles theta_1 < ... < theta_m and the actions
+A_0 (table flat) ... A_m (wobble just above theta_k) they define (paper, section 7).
+
+A real table cannot set theta_k + epsilon; it sets an angle.  Action A_k works for any
+tilt strictly inside its *window* (theta_k, theta_{k+1}) (the last window ends at 90
+degrees), so the window width is the tolerance the feeder has, and we recommend its
+middle.  Radians throughout; callers convert at the interface.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+HALF_PI = np.pi / 2
+
+
+@dataclass(frozen=True, eq=False)
+class Spectrum:
+    """levels:    (m,) theta_1..theta_m, each the largest angle of its group of near-equal
+                  angles (the wobble must exceed all of them).
+    level_of:     per transition, the action index 0..m whose graph first contains it
+                  (0 for -inf transitions).
+    window_lo/hi: (m+1,) per action the tilt interval that performs it; A_0 is [0, theta_1].
+    tilt:         (m+1,) recommended tilt: 0 for A_0, else the window's middle.
+    """
+
+    levels: np.ndarray
+    level_of: np.ndarray
+    window_lo: np.ndarray
+    window_hi: np.ndarray
+    tilt: np.ndarray
+
+    @property
+    def m(self) -> int:
+        return len(self.levels)
+
+    @property
+    def width(self) -> np.ndarray:
+        return self.window_hi - self.window_lo
+
+
+def angle_spectrum(angle: np.ndarray, angle_tol: float) -> Spectrum:
+    """Group the finite angles into levels; angles within ``angle_tol`` (radians) of the
+    smallest angle of their group are one level (groups never span more than the tol)."""
+    finite = np.isfinite(angle)
+    values = np.sort(angle[finite])
+    lows, highs = [], []
+    for v in values:
+        if lows and v - lows[-1] <= angle_tol:
+            highs[-1] = v
+        else:
+            lows.append(v)
+            highs.append(v)
+    lows_a, highs_a = np.array(lows), np.array(highs)
+    level_of = np.zeros(len(angle), dtype=np.int64)
+    if len(lows_a):
+        level_of[finite] = np.searchsorted(lows_a, angle[finite], side="right")
+    window_lo = np.concatenate([[0.0], highs_a])
+    window_hi = np.concatenate([lows_a, [HALF_PI]])
+    window_hi = np.maximum(window_hi, window_lo)
+    tilt = (window_lo + window_hi) / 2
+    tilt[0] = 0.0
+    return Spectrum(levels=highs_a, level_of=level_of, window_lo=window_lo, window_hi=window_hi, tilt=tilt)

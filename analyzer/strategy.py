@@ -1,0 +1,333 @@
+"""Strategies: sequences of wobbles, their outcomes, and the shortest ones (paper, 9-11).
+
+A belief is the set of faces the part may rest on, held as a Python int bitset (bit f is
+face f).  Between two wobbles the table is flat, so after wobble k the belief is
+``settle(F_{A_k}(B))``: the resting faces of the recurrent classes of G_k reached from B.
+
+Facts the search relies on (proved in docs/theory.md, checked by tests/test_lemmas.py):
+
+1. After a wobble at level a the belief is S(U), U a union of G_a classes and S() its
+   resting faces.  A wobble at b < a then gives S(U) & R_b, where R_b is the set of
+   resting faces lying in a recurrent class of G_b: going *down* only filters.
+2. A valley a > b < c gives the same belief as a, c: shortest strategies rise strictly,
+   then fall strictly.
+3. From the full initial set (every resting face) a first wobble at j gives R_j whatever
+   rose before it, so a strategy's outcome is the intersection of R_L over its levels,
+   and the shortest strategy to a target is a minimum set cover: cover the unwanted faces
+   with the sets "resting faces transient at L".  Its levels are executed high to low.
+
+Levels are action indices 1..m; A_0 (flat) is implicit between wobbles and never listed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .classes import ClassHierarchy, forward_projection
+from .spectrum import Spectrum
+
+
+def to_bits(faces) -> int:
+    """Bitset of an iterable of face ids, or of a boolean mask."""
+    arr = np.asarray(faces)
+    if arr.dtype == bool:
+        return int.from_bytes(np.packbits(arr, bitorder="little").tobytes(), "little")
+    bits = 0
+    for f in arr.tolist():
+        bits |= 1 << int(f)
+    return bits
+
+
+def from_bits(bits: int) -> tuple[int, ...]:
+    """Sorted face ids of a bitset."""
+    out = []
+    while bits:
+        low = bits & -bits
+        out.append(low.bit_length() - 1)
+        bits ^= low
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """A sequence of wobbles.
+
+    actions:    action indices (1..m) in execution order; the table is flat in between.
+    outcome:    face ids the part can rest on when the table is flat again.
+    min_window: narrowest window among the actions, radians (pi/2 for no action).
+    exact:      True if proven to have the fewest wobbles (and, among those, the widest
+                narrowest window); False if the search budget ran out first.
+    """
+
+    actions: tuple
+    outcome: tuple
+    min_window: float
+    exact: bool
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+
+class Planner:
+    """Beliefs, strategies and their search for one part's class hierarchy."""
+
+    def __init__(self, hier: ClassHierarchy, spectrum: Spectrum, budget: int = 200_000):
+        self.hier = hier
+        self.spectrum = spectrum
+        self.m = spectrum.m
+        self.width = spectrum.width
+        self.resting = to_bits(hier.recurrent[0])
+        # R[k]: resting faces in a recurrent class of G_k.
+        self.R = [to_bits(hier.recurrent[k] & hier.recurrent[0]) for k in range(self.m + 1)]
+        self.budget = budget
+
+    # -- ground truth -------------------------------------------------------------
+    def wobble(self, belief: int, k: int) -> int:
+        """Belief after a wobble at action k and settling flat (forward projection)."""
+        reached = forward_projection(self.hier, k, from_bits(belief))
+        return to_bits(reached) & self.resting
+
+    def apply(self, initial: int, actions) -> int:
+        """Outcome of executing ``actions`` from ``initial`` (simulated, not inferred)."""
+        belief = initial
+        for k in actions:
+            belief = self.wobble(belief, k)
+        return belief
+
+    def canonical(self, initial: int, j: int, i: int) -> int:
+        """Outcome of the paper's canonical strategy A_0, A_1..A_j, A_{j-1}..A_i."""
+        return self.apply(initial, list(range(1, j + 1)) + list(range(j - 1, i - 1, -1)))
+
+    def strategy(self, initial: int, actions, exact: bool) -> Strategy:
+        actions = tuple(int(a) for a in actions)
+        mw = float(min(self.width[list(actions)])) if actions else float(np.pi / 2)
+        return Strategy(actions=actions, outcome=from_bits(self.apply(initial, actions)), min_window=mw, exact=exact)
+
+    # -- minimal outcomes ---------------------------------------------------------
+    def minimal_outcomes(self, initial: int) -> list[int]:
+        """The inclusion-minimal achievable outcomes, as bitsets sorted by face ids.
+
+        By Lemmas 1-3 the smallest outcome with top level j is that of the canonical
+        strategy up to j and all the way down; we take the minimal ones among those.
+        """
+        candidates = {initial}
+        below = self.resting  # intersection of R_L for L < j
+        belief = initial
+        full = initial == self.resting
+        for j in range(1, self.m + 1):
+            belief = self.R[j] if full else self.wobble(belief, j)
+            candidates.add(belief & below)
+            below &= self.R[j]
+        minimal = [c for c in candidates if c and not any(o != c and o & c == o for o in candidates)]
+        return sorted(minimal, key=from_bits)
+
+    # -- shortest strategies ------------------------------------------------------
+    def shortest(self, initial: int, target: int) -> Strategy | None:
+        """A strategy with the fewest wobbles whose outcome lies inside ``target``; among
+        those, one whose narrowest window is widest.  None if no strategy reaches it."""
+        if initial & ~target == 0:
+            return self.strategy(initial, (), exact=True)
+        if initial == self.resting:
+            found = self._shortest_from_all(target)
+        else:
+            found = self._shortest_general(initial, target)
+        if found is None:
+            return None
+        actions, exact = found
+        result = self.strategy(initial, actions, exact)
+        if to_bits(result.outcome) & ~target:
+            raise AssertionError(f"internal error: strategy {actions} misses the target {from_bits(target)}")
+        return result
+
+    def _shortest_from_all(self, target: int):
+        universe = self.resting & ~target
+        sets = [(L, universe & ~self.R[L]) for L in range(1, self.m + 1)]
+        cover = _Cover(universe, sets, self.width, self.budget)
+        found = cover.solve()
+        if found is None:
+            return None
+        levels, exact = found
+        return sorted(levels, reverse=True), exact
+
+    def _shortest_general(self, initial: int, target: int):
+        """Rise (breadth first, dominated beliefs pruned) then fall (set cover)."""
+        budget = [self.budget]
+        best = self._canonical_fallback(initial, target)
+        if best is None:
+            return None
+        best_len = len(best)
+        exact = True
+        frontier = [((), 0, initial)]
+        kept: dict[int, list[int]] = {}
+        results = []
+        for rise_len in range(1, best_len + 1):
+            nxt = []
+            for path, level, belief in frontier:
+                for c in range(level + 1, self.m + 1):
+                    budget[0] -= 1
+                    if budget[0] < 0:
+                        exact = False
+                        break
+                    b = self.wobble(belief, c)
+                    if any(k & ~b == 0 for k in kept.get(c, ())):
+                        continue  # a shorter or equal rise reached a subset here
+                    kept.setdefault(c, []).append(b)
+                    nxt.append((path + (c,), c, b))
+            for path, level, belief in nxt:
+                room = best_len - len(path) - (0 if belief & ~target == 0 else 1)
+                if room < 0:
+                    continue
+                universe = belief & ~target
+                sets = [(L, universe & ~self.R[L]) for L in range(1, level)]
+                cover = _Cover(universe, sets, self.width, budget[0], max_size=room)
+                found = cover.solve()
+                budget[0] = cover.budget
+                if cover.exhausted:
+                    exact = False
+                if found is not None:
+                    levels, _ = found
+                    results.append(path + tuple(sorted(levels, reverse=True)))
+            if results:
+                shortest = min(len(r) for r in results)
+                if shortest <= best_len:
+                    pick = max((r for r in results if len(r) == shortest),
+                               key=lambda r: (min(self.width[list(r)]), tuple(-a for a in r)))
+                    best, best_len = pick, shortest
+                    if shortest <= rise_len:
+                        break
+            frontier = nxt
+            if not frontier or budget[0] < 0:
+                break
+        return best, exact
+
+    def _canonical_fallback(self, initial: int, target: int):
+        """The shortest canonical strategy to the target with no-op wobbles dropped."""
+        below = self.resting
+        belief = initial
+        for j in range(1, self.m + 1):
+            belief = self.wobble(belief, j)
+            if belief & below & ~target == 0:
+                up = list(range(1, j + 1))
+                down = [L for L in range(j - 1, 0, -1)]
+                return _drop_noops(self, initial, up + down, target)
+            below &= self.R[j]
+        return None
+
+
+def _drop_noops(planner: Planner, initial: int, actions: list[int], target: int) -> tuple:
+    """Remove wobbles that leave the belief unchanged, keeping the result only if the
+    simulated outcome still meets the target."""
+    kept, belief = [], initial
+    for k in actions:
+        nb = planner.wobble(belief, k)
+        if nb != belief:
+            kept.append(k)
+        belief = nb
+    if planner.apply(initial, kept) & ~target == 0:
+        return tuple(kept)
+    return tuple(actions)
+
+
+class _Cover:
+    """Minimum set cover by iterative deepening, with failure memo and a node budget.
+
+    sets: (level, bits) pairs; ties in size are broken towards the widest narrowest
+    window, then towards higher levels (deterministic).
+    """
+
+    def __init__(self, universe: int, sets, width, budget: int, max_size: int | None = None):
+        self.universe = universe
+        self.width = width
+        self.budget = budget
+        self.exhausted = False
+        self.max_size = max_size
+        self.all_sets = [(L, s) for L, s in sets if s]
+
+    def solve(self):
+        """(levels, exact) of a minimum cover, or None if no cover (within max_size) exists."""
+        if self.universe == 0:
+            return [], True
+        union = 0
+        for _, s in self.all_sets:
+            union |= s
+        if union & self.universe != self.universe:
+            return None
+        greedy = self._greedy(self.all_sets)
+        limit = len(greedy) if self.max_size is None else min(len(greedy), self.max_size)
+        size, best = None, None
+        for d in range(1, limit + 1):
+            best = greedy if d == len(greedy) else self._decide(self.all_sets, d)
+            if best is not None:
+                size = d
+                break
+            if self.exhausted:
+                return (greedy, False) if len(greedy) <= limit else None
+        if size is None:
+            return None
+        # Widest narrowest window among covers of that size: bisect on the threshold.
+        widths = sorted({float(self.width[L]) for L, _ in self.all_sets}, reverse=True)
+        lo, hi = 0, len(widths) - 1  # with every set allowed a cover of that size exists
+        while lo < hi:
+            mid = (lo + hi) // 2
+            allowed = [(L, s) for L, s in self.all_sets if self.width[L] >= widths[mid]]
+            found = self._decide(allowed, size)
+            if self.exhausted:
+                break
+            if found is not None:
+                best, hi = found, mid
+            else:
+                lo = mid + 1
+        return best, not self.exhausted
+
+    def _greedy(self, sets):
+        uncovered, chosen = self.universe, []
+        while uncovered:
+            L, s = max(sets, key=lambda p: ((p[1] & uncovered).bit_count(), self.width[p[0]], p[0]))
+            chosen.append(L)
+            uncovered &= ~s
+        return chosen
+
+    def _decide(self, sets, d):
+        """A cover with at most d sets, or None."""
+        uniq: dict[int, tuple] = {}
+        for L, s in sets:
+            key = (self.width[L], L)
+            if s not in uniq or key > uniq[s]:
+                uniq[s] = key
+        pool = [(key[1], s) for s, key in uniq.items()]
+        pool.sort(key=lambda p: (-self.width[p[0]], -p[0]))
+        cands: dict[int, list] = {}
+        for L, s in pool:
+            for e in from_bits(s & self.universe):
+                cands.setdefault(e, []).append((L, s))
+        order = sorted(cands, key=lambda e: (len(cands[e]), e))
+        failed: dict[int, int] = {}
+
+        def dfs(uncovered: int, d: int):
+            if uncovered == 0:
+                return []
+            if d == 0:
+                return None
+            if failed.get(uncovered, -1) >= d:
+                return None
+            self.budget -= 1
+            if self.budget < 0:
+                self.exhausted = True
+                return None
+            best = max((s & uncovered).bit_count() for _, s in pool)
+            if uncovered.bit_count() > d * best:
+                failed[uncovered] = max(failed.get(uncovered, -1), d)
+                return None
+            e = next(e for e in order if uncovered >> e & 1)
+            options = sorted(cands[e], key=lambda p: -(p[1] & uncovered).bit_count())
+            for L, s in options:
+                rest = dfs(uncovered & ~s, d - 1)
+                if rest is not None:
+                    return [L] + rest
+                if self.exhausted:
+                    return None
+            failed[uncovered] = max(failed.get(uncovered, -1), d)
+            return None
+
+        return dfs(self.universe, d)
