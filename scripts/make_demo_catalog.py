@@ -1,16 +1,112 @@
-"""Regenerate the generated parts of the demo catalog (catalogs/demo)."""
+"""Regenerate the demo catalog (catalogs/demo): every mesh and its catalog.toml.
+
+Run from anywhere: ``python scripts/make_demo_catalog.py``.  Meshes are binary STL
+(small, and byte-for-byte reproducible from these parameters).
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
-from analyzer.shapes import Coin
+import numpy as np
+import trimesh
+
+from analyzer.shapes import Coin, SplitCoin, box, convex_mesh, extrude, hex_nut, prism, random_polytope, wedge
 
 OUT = Path(__file__).resolve().parent.parent / "catalogs" / "demo"
 
 
+def open_box() -> trimesh.Trimesh:
+    """A box with its top missing: not watertight, so its centre of mass is estimated."""
+    m = box(1.2, 0.8, 0.6)
+    keep = m.face_normals[:, 2] < 0.5
+    return trimesh.Trimesh(m.vertices, m.faces[keep], process=False)
+
+
+MESHES = {
+    "coin.stl": Coin().mesh(),
+    "split_coin.stl": SplitCoin().mesh(),
+    "boxes/cube.stl": box(1.0, 1.0, 1.0),
+    "boxes/brick.stl": box(2.0, 1.0, 0.5),
+    "boxes/plate.stl": box(4.0, 3.0, 0.3),
+    "boxes/bar.stl": box(3.0, 0.6, 0.4),
+    "boxes/open_box.stl": open_box(),
+    "prisms/triangular.stl": prism(3, 1.0, 1.5),
+    "prisms/pentagonal.stl": prism(5, 1.0, 0.6),
+    "prisms/hexagonal.stl": prism(6, 1.0, 0.8),
+    "prisms/octagonal.stl": prism(8, 1.0, 2.0),
+    "wedges/wedge.stl": wedge(2.0, 1.0, 0.7),
+    "wedges/steep.stl": wedge(1.0, 1.0, 2.0),
+    "wedges/shallow.stl": wedge(3.0, 1.0, 0.4),
+    "hardware/hex_nut.stl": hex_nut(1.0, 0.5, 0.4),
+    "brackets/l_bracket.stl": extrude([(0, 0), (2, 0), (2, 0.4), (0.4, 0.4), (0.4, 1.5), (0, 1.5)], 1.0, kernel=(0.2, 0.2)),
+    "brackets/t_part.stl": extrude([(-0.2, 0), (0.2, 0), (0.2, 1.2), (1, 1.2), (1, 1.6), (-1, 1.6), (-1, 1.2), (-0.2, 1.2)],
+                                   0.5, kernel=(0, 1.4)),
+    "turned/cylinder_64.stl": prism(64, 0.5, 1.5),
+    "misc/pebble.stl": convex_mesh(random_polytope(np.random.default_rng(7), 14)),
+    "misc/tetrahedron.stl": convex_mesh([(0, 0, 0), (1.5, 0, 0), (0.3, 1.1, 0), (0.4, 0.3, 0.9)]),
+}
+
+MANIFEST = """\
+# The demo catalog (regenerate with scripts/make_demo_catalog.py; format: docs/catalog.md).
+# Parts without an entry below are found by searching the folder; their id is their path.
+
+[defaults]
+model = "physical"
+units = "mm"
+time_limit_s = 60
+
+[feeder]
+tilt_accuracy_deg = 0.5
+max_tilt_deg = 75.0
+max_wobbles = 3
+
+[[part]]
+id = "coin"
+file = "coin.stl"
+com = [0.0, 0.0, -0.05]
+notes = "The paper's polyhedral coin: centre of mass 0.05 below the middle, so the top face can be forced."
+
+[[part]]
+id = "coin_centred"
+file = "coin.stl"
+notes = "The same coin with its centre of mass in the middle: top and bottom cannot be told apart."
+
+[[part]]
+id = "split_coin"
+file = "split_coin.stl"
+com = [0.0, 0.0, -0.05]
+notes = "Section 11: the bottom split into two nearly coplanar faces; needs a wobble up and one down."
+
+[[part]]
+id = "prisms/hexagonal"
+file = "prisms/hexagonal.stl"
+
+[[part]]
+id = "prisms/hexagonal_weighted"
+file = "prisms/hexagonal.stl"
+com = [0.0, 0.0, -0.25]
+notes = "The hexagonal prism with a heavy bottom: the override makes the top face orientable."
+
+[[part]]
+id = "wedges/wedge"
+file = "wedges/wedge.stl"
+target = { normal = [0.7, 0.0, 2.0], tol_deg = 2.0 }
+notes = "Must end up on its sloped face (its base cannot be forced)."
+
+[[part]]
+id = "turned/cylinder_64"
+file = "turned/cylinder_64.stl"
+target = { normal = [1.0, 0.0, 0.0], tol_deg = 3.0 }
+notes = "A cylinder of 64 facets; asking for one particular side facet cannot work."
+"""
+
+
 def main() -> None:
-    OUT.mkdir(parents=True, exist_ok=True)
-    Coin().mesh().export(OUT / "coin.stl")
+    for rel, mesh in MESHES.items():
+        path = OUT / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        mesh.export(path, file_type="stl")
+    (OUT / "catalog.toml").write_text(MANIFEST, encoding="utf-8")
 
 
 if __name__ == "__main__":

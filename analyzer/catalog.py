@@ -1,0 +1,349 @@
+"""A catalog: a folder of part meshes (searched recursively) plus an optional
+``catalog.toml`` manifest of catalog-wide defaults and per-part entries (docs/catalog.md).
+
+Reading a catalog touches only the file system's names (no mesh is loaded).  Problems are
+sorted in two kinds:
+
+* ``CatalogError``: the manifest cannot be trusted as a whole (bad TOML, an unknown key
+  or a wrong type in the defaults): the run would be meaningless, so it stops before any
+  work with a one-line message naming the key.
+* a per-part problem (unknown key or bad value in one entry, a path leaving the catalog
+  folder, a duplicate id): recorded in ``PartSpec.error``; the part becomes an error row
+  and every other part is analysed as usual.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from .analyze import PlanParams
+from .errors import AnalyzerError
+from .flags import Feeder
+
+MANIFEST = "catalog.toml"
+
+#: Suffixes (lower case) discovered as meshes.  A fixed list rather than whatever the
+#: installed trimesh can read, so that the same folder gives the same parts everywhere: a
+#: format this installation cannot read becomes a visible error row, not a silent skip.
+MESH_SUFFIXES = frozenset({".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".3mf", ".dae"})
+
+#: Per-part time limit (seconds) when the manifest does not set one.
+DEFAULT_TIME_LIMIT_S = 300.0
+
+_DEFAULT_KEYS = {"model", "coplanar_tol_deg", "merge_tol", "angle_tol_deg", "stable_tol", "budget",
+                 "units", "time_limit_s"}
+_FEEDER_KEYS = {"tilt_accuracy_deg", "max_tilt_deg", "max_wobbles"}
+_PART_KEYS = {"id", "file", "com", "target", "initial", "notes"}
+_TARGET_KEYS = {"faces", "normal", "tol_deg"}
+
+
+class CatalogError(AnalyzerError):
+    """The catalog as a whole cannot be used (the message names the file and the key)."""
+
+
+@dataclass(frozen=True)
+class PartSpec:
+    """One part to analyse.
+
+    id:      unique name (a manifest ``id``, else the mesh's path relative to the catalog
+             folder without its suffix, e.g. "brackets/l_bracket").
+    file:    the mesh's path relative to the catalog folder, '/'-separated.
+    com:     centre of mass override (mesh coordinates) or None.
+    target:  {"faces": [ids]} or {"normal": [x, y, z], "tol_deg": deg}, or None.
+    initial: face ids the part may start on, or None (every resting face).
+    notes:   free text from the manifest, or None.
+    error:   why the part cannot be analysed (then it is an error row), or None.
+    """
+
+    id: str
+    file: str
+    com: tuple | None = None
+    target: dict | None = None
+    initial: tuple | None = None
+    notes: str | None = None
+    error: str | None = None
+
+    @property
+    def target_text(self) -> str | None:
+        """The target in ``Target.parse`` syntax."""
+        if self.target is None:
+            return None
+        if "faces" in self.target:
+            return ",".join(str(f) for f in self.target["faces"])
+        return "normal=" + ",".join(repr(float(x)) for x in self.target["normal"])
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """A catalog folder read and validated; ``parts`` are sorted by id."""
+
+    root: Path
+    manifest: Path | None
+    params: PlanParams
+    feeder: Feeder
+    units: str | None
+    time_limit_s: float
+    parts: tuple
+
+
+def part_stem(part_id: str) -> str:
+    """A file-system-safe file name stem for a part id, distinct for distinct ids.
+
+    "brackets/l_bracket" -> "brackets__l_bracket": kept readable when every '/'-separated
+    segment is lower-case a-z 0-9 . _ - starting and ending with a letter or digit, the id
+    has no '__' and the stem is at most 100 characters, since such a stem maps back to
+    exactly one id.  Any other id (capitals, which clash on case-insensitive file systems;
+    spaces, unicode, '../', '<b>', '$(rm)') gets a readable prefix plus 10 hex digits of
+    its SHA-256, so it stays inside parts/ and never collides with another part's stem.
+    """
+    segment = r"[a-z0-9](?:[a-z0-9._-]*[a-z0-9])?"
+    slug = part_id.replace("/", "__")
+    if re.fullmatch(rf"{segment}(?:/{segment})*", part_id) and "__" not in part_id and len(slug) <= 100:
+        return slug
+    readable = re.sub(r"[^a-z0-9._-]+", "_", slug.lower()).strip("._-")[:60]
+    digest = hashlib.sha256(part_id.encode("utf-8")).hexdigest()[:10]
+    return f"{readable}-{digest}" if readable else digest
+
+
+def load_catalog(root, time_limit_s: float | None = None) -> Catalog:
+    """Read the catalog folder ``root`` (and its ``catalog.toml`` if present).
+
+    time_limit_s: overrides the manifest's per-part time limit (seconds).
+    Raises CatalogError for a missing folder or a manifest that cannot be trusted.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise CatalogError(f"{root}: no such catalog folder")
+    manifest = root / MANIFEST
+    doc = _read_toml(manifest) if manifest.is_file() else {}
+    where = str(manifest)
+    _check_keys(doc, {"defaults", "feeder", "part"}, where)
+    defaults = _table(doc, "defaults", where)
+    feeder_t = _table(doc, "feeder", where)
+    _check_keys(defaults, _DEFAULT_KEYS, f"{where} [defaults]")
+    _check_keys(feeder_t, _FEEDER_KEYS, f"{where} [feeder]")
+
+    params = _params(defaults, f"{where} [defaults]")
+    feeder = _feeder(feeder_t, f"{where} [feeder]")
+    units = _opt(defaults, "units", str, f"{where} [defaults]")
+    limit = _opt(defaults, "time_limit_s", float, f"{where} [defaults]")
+    if time_limit_s is not None:
+        limit = time_limit_s
+    limit = DEFAULT_TIME_LIMIT_S if limit is None else limit
+    if not (math.isfinite(limit) and limit > 0):
+        raise CatalogError(f"{where}: time_limit_s must be a positive number of seconds, got {limit!r}")
+
+    entries = doc.get("part", [])
+    if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+        raise CatalogError(f"{where}: 'part' must be an array of tables ([[part]])")
+    specs = [_entry(e, i + 1, root, where) for i, e in enumerate(entries)]
+    listed = {s.file for s in specs}
+    specs += [s for s in _discover(root) if s.file not in listed]
+    return Catalog(root=root, manifest=manifest if manifest.is_file() else None, params=params,
+                   feeder=feeder, units=units, time_limit_s=float(limit), parts=_unique(specs))
+
+
+# -- manifest -------------------------------------------------------------------------
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as exc:
+        raise CatalogError(f"{path}: not valid TOML ({exc})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CatalogError(f"{path}: cannot be read ({exc})") from None
+
+
+def _check_keys(table: dict, allowed: set, where: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise CatalogError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _table(doc: dict, key: str, where: str) -> dict:
+    value = doc.get(key, {})
+    if not isinstance(value, dict):
+        raise CatalogError(f"{where}: '{key}' must be a table ([{key}])")
+    return value
+
+
+def _opt(table: dict, key: str, kind: type, where: str):
+    """table[key] checked against ``kind`` (float accepts integers; bool is never a number)."""
+    if key not in table:
+        return None
+    value = table[key]
+    ok = isinstance(value, kind) and not isinstance(value, bool)
+    if kind is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        value = float(value) if ok else value
+    if not ok:
+        raise CatalogError(f"{where}: '{key}' must be {_KIND_NAMES[kind]}, got {type(value).__name__} {value!r}")
+    return value
+
+
+_KIND_NAMES = {float: "a number", int: "an integer", str: "a string"}
+
+
+def _params(table: dict, where: str) -> PlanParams:
+    kinds = {"model": str, "coplanar_tol_deg": float, "merge_tol": float, "angle_tol_deg": float,
+             "stable_tol": float, "budget": int}
+    values = {k: _opt(table, k, kind, where) for k, kind in kinds.items()}
+    try:
+        return PlanParams(**{k: v for k, v in values.items() if v is not None})
+    except ValueError as exc:
+        raise CatalogError(f"{where}: {exc}") from None
+
+
+def _feeder(table: dict, where: str) -> Feeder:
+    values = {"tilt_accuracy_deg": _opt(table, "tilt_accuracy_deg", float, where),
+              "max_tilt_deg": _opt(table, "max_tilt_deg", float, where),
+              "max_wobbles": _opt(table, "max_wobbles", int, where)}
+    try:
+        return Feeder(**{k: v for k, v in values.items() if v is not None})
+    except ValueError as exc:
+        raise CatalogError(f"{where}: {exc}") from None
+
+
+def _entry(entry: dict, number: int, root: Path, where: str) -> PartSpec:
+    """One [[part]] table.  Only an entry that cannot even be named stops the run."""
+    label = f"{where} [[part]] #{number}"
+    pid, file = entry.get("id"), entry.get("file")
+    if pid is not None and not (isinstance(pid, str) and pid.strip()):
+        raise CatalogError(f"{label}: 'id' must be a non-empty string, got {pid!r}")
+    if pid is None and not (isinstance(file, str) and file.strip()):
+        raise CatalogError(f"{label}: needs a 'file' (the mesh's path inside the catalog folder)")
+    if not isinstance(file, str) or not file.strip():
+        return PartSpec(id=pid, file="", error=f"{label}: 'file' must be the mesh's path inside the catalog folder, got {file!r}")
+    rel = PurePosixPath(file.replace("\\", "/"))
+    norm = os.path.normpath(str(rel)).replace(os.sep, "/")
+    pid = pid if pid is not None else _auto_id(norm)
+    try:
+        spec = _entry_values(entry, pid, norm)
+    except ValueError as exc:
+        return PartSpec(id=pid, file=norm, error=f"{label} ({pid}): {exc}")
+    problem = _escape(root, rel, norm)
+    return spec if problem is None else PartSpec(id=pid, file=norm, notes=spec.notes, error=f"{label} ({pid}): {problem}")
+
+
+def _entry_values(entry: dict, pid: str, file: str) -> PartSpec:
+    unknown = sorted(set(entry) - _PART_KEYS)
+    if unknown:
+        raise ValueError(f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_PART_KEYS))})")
+    com = entry.get("com")
+    if com is not None:
+        com = tuple(_vector(com, "com"))
+    notes = entry.get("notes")
+    if notes is not None and not isinstance(notes, str):
+        raise ValueError(f"'notes' must be a string, got {notes!r}")
+    initial = entry.get("initial")
+    if initial is not None:
+        initial = tuple(_face_ids(initial, "initial"))
+    target = entry.get("target")
+    if target is not None:
+        target = _target(target)
+    return PartSpec(id=pid, file=file, com=com, target=target, initial=initial, notes=notes)
+
+
+def _vector(value, key: str, n: int = 3) -> list:
+    if not (isinstance(value, list) and len(value) == n and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)):
+        raise ValueError(f"'{key}' must be a list of {n} finite numbers, got {value!r}")
+    return [float(x) for x in value]
+
+
+def _face_ids(value, key: str) -> list:
+    if not (isinstance(value, list) and value and all(
+            isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in value)):
+        raise ValueError(f"'{key}' must be a non-empty list of face ids (integers >= 0), got {value!r}")
+    return sorted(set(value))
+
+
+def _target(value) -> dict:
+    if not isinstance(value, dict):
+        raise ValueError(f"'target' must be a table {{faces = [..]}} or {{normal = [x, y, z], tol_deg = ..}}, got {value!r}")
+    unknown = sorted(set(value) - _TARGET_KEYS)
+    if unknown:
+        raise ValueError(f"target: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_TARGET_KEYS))})")
+    if ("faces" in value) == ("normal" in value):
+        raise ValueError("target needs exactly one of 'faces' (face ids) or 'normal' (a direction)")
+    if "faces" in value:
+        if "tol_deg" in value:
+            raise ValueError("target: 'tol_deg' applies to a 'normal' target only")
+        return {"faces": _face_ids(value["faces"], "target.faces")}
+    normal = _vector(value["normal"], "target.normal")
+    if not any(normal):
+        raise ValueError("'target.normal' must not be the zero vector")
+    tol = value.get("tol_deg", 5.0)
+    if not (isinstance(tol, (int, float)) and not isinstance(tol, bool) and 0 < tol <= 180):
+        raise ValueError(f"'target.tol_deg' must be a number of degrees in (0, 180], got {tol!r}")
+    return {"normal": normal, "tol_deg": float(tol)}
+
+
+def _escape(root: Path, rel: PurePosixPath, norm: str) -> str | None:
+    """Why the path leaves the catalog folder, or None if it stays inside."""
+    if rel.is_absolute():
+        return f"file {str(rel)!r} is an absolute path; give it relative to the catalog folder"
+    if norm == ".." or norm.startswith("../"):
+        return f"file {str(rel)!r} is outside the catalog folder"
+    return _symlink_escape(root, norm)
+
+
+def _symlink_escape(root: Path, rel: str) -> str | None:
+    real_root = root.resolve()
+    target = (root / rel).resolve()
+    if target != real_root and real_root not in target.parents:
+        return f"file {rel!r} follows a symbolic link out of the catalog folder (to {target})"
+    return None
+
+
+# -- discovery ------------------------------------------------------------------------
+
+def _discover(root: Path) -> list:
+    """Every mesh file under ``root`` (hidden names skipped; symbolic links to folders are
+    not followed, a symbolic link to a file outside the folder is an error row)."""
+    found = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
+        for name in sorted(filenames):
+            if name.startswith(".") or Path(name).suffix.lower() not in MESH_SUFFIXES:
+                continue
+            rel = Path(dirpath, name).relative_to(root).as_posix()
+            found.append(rel)
+    stems = {}
+    for rel in found:
+        stems.setdefault(_auto_id(rel), []).append(rel)
+    specs = []
+    for rel in found:
+        # Two files differing only in suffix (part.stl, part.obj) keep their suffix in the id.
+        pid = _auto_id(rel) if len(stems[_auto_id(rel)]) == 1 else rel
+        problem = _symlink_escape(root, rel)
+        specs.append(PartSpec(id=pid, file=rel, error=problem))
+    return specs
+
+
+def _auto_id(rel: str) -> str:
+    p = PurePosixPath(rel)
+    return str(p.with_suffix("")) if p.suffix else str(p)
+
+
+def _unique(specs: list) -> tuple:
+    """Sort by id; all claimants of one id collapse into a single error row naming them."""
+    by_id = {}
+    for s in specs:
+        by_id.setdefault(s.id, []).append(s)
+    out = []
+    for pid in sorted(by_id):
+        group = by_id[pid]
+        if len(group) == 1:
+            out.append(group[0])
+        else:
+            files = ", ".join(repr(s.file) for s in group)
+            out.append(PartSpec(id=pid, file=group[0].file,
+                                error=f"duplicate part id {pid!r}: {len(group)} parts claim it ({files}); give each a distinct 'id' in {MANIFEST}"))
+    return tuple(out)

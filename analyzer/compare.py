@@ -1,0 +1,94 @@
+"""What changed between two results folders: the nightly regression view.
+
+Parts are matched by id.  A strategy is compared as its wobbles' action indices *and*
+their recommended tilts (rounded to 0.01°), since the same indices can mean different
+tilts when the part's geometry changed.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .results import read_summary
+
+
+def _doc(folder: Path, row: dict) -> dict | None:
+    try:
+        with open(folder / row["json"], encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def _strategies(doc: dict | None) -> dict:
+    """{what: strategy text} of a part document: each orientable face, and the target."""
+    if not doc or doc.get("status") != "ok":
+        return {}
+
+    def text(s):
+        if not s["strategy"]:
+            return "no wobble"
+        return ", ".join(f"A{k} at {t:.2f}°" for k, t in zip(s["strategy"], s["tilts_deg"]))
+    found = {f"face {s['face']}": text(s) for s in doc["orientable_faces"]}
+    if "target" in doc:
+        t = doc["target"]
+        found["target"] = text(t) if t["reachable"] else "unreachable"
+    return found
+
+
+def compare_runs(previous, current) -> dict:
+    """Differences from the results folder ``previous`` to ``current`` (lists sorted by part):
+    added, removed, status_changed [{part, before, after}], newly_flagged / unflagged
+    [{part, codes}], strategies_changed [{part, changes: [text]}]."""
+    previous, current = Path(previous), Path(current)
+    before = {r["part"]: r for r in read_summary(previous)}
+    after = {r["part"]: r for r in read_summary(current)}
+    common = sorted(set(before) & set(after))
+    result = {"previous": str(previous), "added": sorted(set(after) - set(before)),
+              "removed": sorted(set(before) - set(after)), "status_changed": [], "newly_flagged": [],
+              "unflagged": [], "strategies_changed": []}
+    for part in common:
+        b, a = before[part], after[part]
+        if b["status"] != a["status"]:
+            result["status_changed"].append({"part": part, "before": b["status"], "after": a["status"]})
+        fb, fa = set(filter(None, b["flags"].split(";"))), set(filter(None, a["flags"].split(";")))
+        if fa - fb:
+            result["newly_flagged"].append({"part": part, "codes": sorted(fa - fb)})
+        if fb - fa:
+            result["unflagged"].append({"part": part, "codes": sorted(fb - fa)})
+        sb, sa = _strategies(_doc(previous, b)), _strategies(_doc(current, a))
+        changes = []
+        for what in sorted(set(sb) | set(sa), key=_natural):
+            if what not in sa:
+                changes.append(f"{what}: {sb[what]} -> no longer orientable")
+            elif what not in sb:
+                changes.append(f"{what}: newly orientable by {sa[what]}")
+            elif sb[what] != sa[what]:
+                changes.append(f"{what}: {sb[what]} -> {sa[what]}")
+        if changes:
+            result["strategies_changed"].append({"part": part, "changes": changes})
+    return result
+
+
+def _natural(what: str) -> tuple:
+    head, _, num = what.partition(" ")
+    return (head, int(num)) if num.isdigit() else (head, -1)
+
+
+def comparison_lines(c: dict, limit: int = 8) -> list:
+    """A few lines for the end-of-run summary (the full list is in compare.json)."""
+    lines = []
+
+    def section(title, items, fmt):
+        if not items:
+            return
+        shown = ", ".join(fmt(i) for i in items[:limit])
+        more = f" … and {len(items) - limit} more" if len(items) > limit else ""
+        lines.append(f"  {title} ({len(items)}): {shown}{more}")
+    section("added", c["added"], str)
+    section("removed", c["removed"], str)
+    section("status changed", c["status_changed"], lambda i: f"{i['part']} {i['before']}->{i['after']}")
+    section("newly flagged", c["newly_flagged"], lambda i: f"{i['part']} [{';'.join(i['codes'])}]")
+    section("unflagged", c["unflagged"], lambda i: f"{i['part']} [{';'.join(i['codes'])}]")
+    section("strategies changed", c["strategies_changed"], lambda i: i["part"])
+    return lines or ["  no changes"]

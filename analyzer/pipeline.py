@@ -1,0 +1,388 @@
+"""A catalog run: every part analysed in parallel, cached, isolated and time-limited.
+
+* Parallel with joblib: ``loky`` processes on this machine (``jobs``), or a Dask cluster
+  through joblib's dask backend (``scheduler``: the workers must see the catalog folder at
+  the same path and have the same analyzer installed).
+* Each part is analysed in a forked child process that the worker waits for: a part
+  running past the time limit is killed and reported, and a part that kills its process
+  (segfault, os._exit, out of memory) is reported failed while the worker carries on.
+  POSIX only (os.fork).
+* Cached in ``OUT/.cache`` by (mesh SHA-256, file name, planner parameters, COM / target /
+  initial faces, analyzer version): a re-run of an unchanged catalog recomputes nothing,
+  and a killed run resumes, since each finished part is stored as soon as it arrives.
+  Timeouts and crashes are not cached (they may be transient); deterministic errors are.
+* One run per results folder at a time (an advisory lock on ``OUT/.lock``, released by
+  the system even if the run is killed).
+"""
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import pickle
+import select
+import signal
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+from joblib import Parallel, delayed, effective_n_jobs, parallel_config
+
+from . import __version__
+from .analyze import PlanParams, Target, analyze_part
+from .catalog import Catalog, PartSpec, part_stem
+from .errors import AnalyzerError
+from .results import TMP_SUFFIX, part_document, summary_row, write_atomic, write_part, write_run_manifest, write_summary
+from .serialize import SCHEMA_VERSION, plan_to_dict
+
+#: A forked analysis outliving its time limit by this much (its worker gone) kills itself.
+_ORPHAN_GRACE_S = 10.0
+
+
+class RunLocked(AnalyzerError):
+    """Another run holds the results folder."""
+
+
+class SourceChanged(Exception):
+    """The mesh file changed between hashing and analysis (not cached: retry next run)."""
+
+
+@dataclass
+class RunResult:
+    """What a run did (the files in ``out`` hold the results themselves)."""
+
+    out: Path
+    catalog: Catalog
+    rows: list
+    counts: dict
+    computed: int
+    cached: int
+    seconds: float
+    manifest: dict
+    comparison: dict | None = None
+    report: dict | None = None
+    report_error: str | None = None
+    flagged: list = field(default_factory=list)
+
+
+# -- the lock -------------------------------------------------------------------------
+
+@contextmanager
+def output_lock(out: Path):
+    """Hold the results folder ``out`` for one run; raise RunLocked if another run has it."""
+    out.mkdir(parents=True, exist_ok=True)
+    f = open(out / ".lock", "a+", encoding="utf-8")
+    try:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "another process"
+            raise RunLocked(f"{out} is in use by another analyzer run ({holder}); "
+                            "wait for it to finish or choose another --out") from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"pid {os.getpid()}, started {_now()}\n")
+        f.flush()
+        yield
+    finally:
+        f.close()  # closing releases the lock
+
+
+# -- one part, in a child process -----------------------------------------------------
+
+def analyze_task(task: dict) -> dict:
+    """The plan document (``plan_to_dict``, without a part name) of one task; runs with the
+    catalog folder as the current directory so messages name the file as the catalog does."""
+    with open(task["file"], "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    if digest != task["sha256"]:
+        raise SourceChanged(f"{task['file']} changed while the run was reading it; it will be analysed next run")
+    target = Target.parse(task["target"], task["target_tol_deg"]) if task["target"] else None
+    plan = analyze_part(task["file"], com=task["com"], params=PlanParams(**task["params"]),
+                        initial=task["initial"], target=target)
+    return plan_to_dict(plan)
+
+
+def _child(analyze, task: dict, limit_s: float, w: int) -> None:
+    """Body of the forked child: analyse, send the pickled outcome, exit without cleanup."""
+    try:
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.setitimer(signal.ITIMER_REAL, limit_s + _ORPHAN_GRACE_S)
+        os.chdir(task["root"])
+        try:
+            outcome = {"status": "ok", "doc": analyze(task)}
+        except (AnalyzerError, ValueError) as exc:
+            outcome = {"status": "error", "error": str(exc), "cacheable": True}
+        except SourceChanged as exc:
+            outcome = {"status": "error", "error": str(exc), "cacheable": False}
+        except Exception as exc:  # a bug or resource exhaustion: report it, do not cache it
+            outcome = {"status": "error", "error": f"internal error: {type(exc).__name__}: {exc}", "cacheable": False}
+        with os.fdopen(w, "wb") as pipe:
+            pipe.write(pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
+    finally:
+        os._exit(0)
+
+
+def run_isolated(task: dict, limit_s: float, analyze=analyze_task) -> dict:
+    """Analyse ``task`` in a forked child, at most ``limit_s`` seconds; the outcome is
+    {"status": "ok", "doc"} or {"status": "error", "error", "cacheable"}, plus "seconds"."""
+    start = time.monotonic()
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        _child(analyze, task, limit_s, w)
+    os.close(w)
+    chunks, timed_out = [], False
+    with os.fdopen(r, "rb", buffering=0) as pipe:
+        while True:
+            remaining = start + limit_s - time.monotonic()
+            if remaining <= 0 or not select.select([pipe], [], [], remaining)[0]:
+                timed_out = True
+                os.kill(pid, signal.SIGKILL)
+                break
+            chunk = pipe.read(1 << 20)
+            if not chunk:
+                break
+            chunks.append(chunk)
+    _, status = os.waitpid(pid, 0)
+    seconds = time.monotonic() - start
+    if timed_out:
+        return {"status": "error", "error": f"stopped: still running after the per-part time limit of {limit_s:g} s",
+                "cacheable": False, "seconds": seconds}
+    try:
+        outcome = pickle.loads(b"".join(chunks))
+    except Exception:
+        code = os.waitstatus_to_exitcode(status)
+        how = f"killed by signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+        return {"status": "error", "error": f"the analysis process died ({how}) before giving a result",
+                "cacheable": False, "seconds": seconds}
+    outcome["seconds"] = seconds
+    return outcome
+
+
+def _supervised(part_id: str, task: dict, limit_s: float, analyze) -> tuple:
+    return part_id, run_isolated(task, limit_s, analyze)
+
+
+# -- the cache ------------------------------------------------------------------------
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _task(catalog: Catalog, spec: PartSpec, sha: str) -> dict:
+    return {"root": str(catalog.root.resolve()), "file": spec.file, "sha256": sha,
+            "com": list(spec.com) if spec.com else None, "target": spec.target_text,
+            "target_tol_deg": spec.target.get("tol_deg", 5.0) if spec.target else 5.0,
+            "initial": list(spec.initial) if spec.initial else None, "params": catalog.params.as_dict()}
+
+
+def cache_key(task: dict) -> str:
+    """SHA-256 of everything a part's outcome depends on (not the catalog's location)."""
+    inputs = {k: v for k, v in task.items() if k != "root"}
+    inputs.update(analyzer_version=__version__, schema_version=SCHEMA_VERSION)
+    return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode("utf-8")).hexdigest()
+
+
+def _cache_get(cache: Path, key: str) -> dict | None:
+    try:
+        with open(cache / f"{key}.json", encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+# -- the run --------------------------------------------------------------------------
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds").replace("+00:00", "Z")
+
+
+@contextmanager
+def _parallel(backend: str, jobs: int, scheduler: str | None):
+    """A function mapping delayed calls to their results as they complete."""
+    if backend == "dask":
+        if not scheduler:
+            raise AnalyzerError("--backend dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
+        try:
+            from distributed import Client
+        except ImportError:
+            raise AnalyzerError("the dask backend needs dask.distributed: pip install 'analyzer[dask]'") from None
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise AnalyzerError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from None
+        try:
+            with parallel_config(backend="dask"):
+                yield lambda calls: Parallel(n_jobs=-1, return_as="generator_unordered")(calls)
+        finally:
+            client.close()
+    elif backend == "loky":
+        if scheduler:
+            raise AnalyzerError("--scheduler needs --backend dask")
+        with parallel_config(backend="loky"):
+            yield lambda calls: Parallel(n_jobs=jobs, return_as="generator_unordered")(calls)
+    else:
+        raise AnalyzerError(f"unknown backend {backend!r}; choose loky or dask")
+
+
+class _Progress:
+    """A tqdm bar on a terminal; otherwise one plain log line per finished part."""
+
+    def __init__(self, total: int, stream, bar: bool | None):
+        self.total, self.done, self.stream = total, 0, stream
+        use_bar = stream.isatty() if bar is None else bar
+        self.bar = None
+        if use_bar and total:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit="part", file=stream, dynamic_ncols=True)
+
+    def part(self, part_id: str, outcome: dict) -> None:
+        self.done += 1
+        what = "ok" if outcome["status"] == "ok" else "FAILED: " + outcome["error"]
+        if self.bar is not None:
+            self.bar.set_postfix_str(part_id[-30:], refresh=False)
+            self.bar.update(1)
+            if outcome["status"] != "ok":
+                self.bar.write(f"{part_id}: {what}", file=self.stream)
+        else:
+            width = len(str(self.total))
+            print(f"[{self.done:>{width}}/{self.total}] {part_id}: {what} ({outcome['seconds']:.2f} s)",
+                  file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _remove_temp_files(out: Path) -> None:
+    """Temporary files a killed run left behind (never a finished file: those are renamed)."""
+    for folder in (out, out / "parts", out / ".cache"):
+        for p in folder.glob(f".*{TMP_SUFFIX}"):
+            p.unlink(missing_ok=True)
+
+
+def _remove_stale(out: Path, stems: set, keys: set) -> None:
+    """Part files of parts no longer in the catalog, and cache entries this run did not use."""
+    for p in (out / "parts").iterdir():
+        if p.suffix in (".json", ".html") and p.stem not in stems:
+            p.unlink(missing_ok=True)
+    for p in (out / ".cache").glob("*.json"):
+        if p.stem not in keys:
+            p.unlink(missing_ok=True)
+
+
+def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", scheduler: str | None = None,
+                analyze=analyze_task, progress: bool | None = None, log=None, compare_with=None,
+                report=None) -> RunResult:
+    """Analyse every part of ``catalog`` into the results folder ``out`` (docs/catalog.md).
+
+    jobs:         worker processes for the loky backend (-1: all cores).
+    analyze:      task -> plan document (runs in the forked child; replaceable for tests).
+    progress:     force the progress bar on or off (default: on when ``log`` is a terminal).
+    log:          stream for progress lines (default sys.stderr).
+    compare_with: a previous results folder: the changes go to compare.json and the result.
+    report:       out -> dict, run while the folder is still locked (the HTML/PDF reports).
+    """
+    from .compare import compare_runs
+
+    out = Path(out)
+    log = log or sys.stderr
+    previous = Path(compare_with) if compare_with else None
+    if previous is not None and not (previous / "summary.csv").is_file():
+        raise AnalyzerError(f"--compare {previous}: not a results folder (no summary.csv)")
+    t0 = time.monotonic()
+    with output_lock(out), _parallel(backend, jobs, scheduler) as parallel:
+        started = _now()
+        cache = out / ".cache"
+        (out / "parts").mkdir(exist_ok=True)
+        cache.mkdir(exist_ok=True)
+        _remove_temp_files(out)
+
+        outcomes, shas, keys, todo = {}, {}, {}, []
+        for spec in catalog.parts:
+            shas[spec.id] = ""
+            if spec.error:
+                outcomes[spec.id] = {"status": "error", "error": spec.error, "seconds": 0.0, "cached": False}
+                continue
+            try:
+                shas[spec.id] = _sha256(catalog.root / spec.file)
+            except FileNotFoundError:
+                outcomes[spec.id] = {"status": "error", "error": f"{spec.file}: no such file", "seconds": 0.0, "cached": False}
+                continue
+            except OSError as exc:
+                outcomes[spec.id] = {"status": "error", "error": f"{spec.file}: cannot be read ({exc.strerror})",
+                                     "seconds": 0.0, "cached": False}
+                continue
+            task = _task(catalog, spec, shas[spec.id])
+            keys[spec.id] = cache_key(task)
+            hit = _cache_get(cache, keys[spec.id])
+            if hit is not None:
+                outcomes[spec.id] = {**hit, "cached": True}
+            else:
+                todo.append((spec.id, task))
+
+        specs = {s.id: s for s in catalog.parts}
+        n_cached = sum(1 for o in outcomes.values() if o.get("cached"))
+        if n_cached:
+            print(f"{n_cached} of {len(catalog.parts)} parts unchanged since the last run (cached)", file=log, flush=True)
+        bar = _Progress(len(todo), log, progress)
+        try:
+            calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, analyze) for pid, task in todo)
+            for pid, outcome in parallel(calls) if todo else ():
+                if outcome.pop("cacheable", False):
+                    write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome, sort_keys=True))
+                outcomes[pid] = {**outcome, "cached": False}
+                write_part(out, part_document(specs[pid], shas[pid], outcome, catalog.feeder))
+                bar.part(pid, outcome)
+        finally:
+            bar.close()
+
+        rows, docs = [], {}
+        for spec in catalog.parts:
+            o = outcomes[spec.id]
+            doc = docs[spec.id] = part_document(spec, shas[spec.id], o, catalog.feeder)
+            write_part(out, doc)
+            rows.append(summary_row(doc, catalog.feeder, o["cached"], round(o["seconds"], 3)))
+        # Cache entries of failed parts are kept too: the key set is what this run looked up.
+        _remove_stale(out, {part_stem(s.id) for s in catalog.parts}, set(keys.values()))
+        write_summary(out, rows)
+
+        counts = {"ok": 0, "flagged": 0, "error": 0}
+        for r in rows:
+            counts["error" if r["status"] == "error" else "flagged" if r["flags"] else "ok"] += 1
+        computed = len(todo)
+        manifest = {
+            "analyzer_version": __version__, "started": started, "finished": _now(),
+            "seconds": round(time.monotonic() - t0, 3),
+            "catalog": str(catalog.root), "manifest": str(catalog.manifest) if catalog.manifest else None,
+            "units": catalog.units, "params": catalog.params.as_dict(), "feeder": catalog.feeder.as_dict(),
+            "time_limit_s": catalog.time_limit_s, "jobs": effective_n_jobs(jobs) if backend == "loky" else None,
+            "backend": backend, "scheduler": scheduler, "counts": counts, "computed": computed, "cached": n_cached,
+            "parts": [{"part": r["part"], "file": r["file"], "sha256": r["sha256"], "status": r["status"],
+                       "flags": r["flags"].split(";") if r["flags"] else [], "cached": r["cached"],
+                       "seconds": r["seconds"]} for r in rows],
+        }
+        write_run_manifest(out, manifest)
+        result = RunResult(out=out, catalog=catalog, rows=rows, counts=counts, computed=computed, cached=n_cached,
+                           seconds=manifest["seconds"], manifest=manifest,
+                           flagged=[(r["part"], r["flags"]) for r in rows if r["status"] == "ok" and r["flags"]])
+        if previous is not None:
+            result.comparison = compare_runs(previous, out)
+            write_atomic(out / "compare.json", json.dumps(result.comparison, indent=1, ensure_ascii=False) + "\n")
+        if report is not None:
+            try:
+                result.report = report(out)
+            except Exception as exc:  # the results are written; say what failed in the report
+                result.report_error = f"{type(exc).__name__}: {exc}"
+        return result

@@ -1,0 +1,139 @@
+"""The results folder's files (the contract with the reports, docs/catalog.md):
+parts/<stem>.json, summary.csv, summary.parquet and run.json, each written atomically.
+
+A part's document holds no timing and no date, so the same inputs give byte-identical
+parts/*.json whatever the workers or backend; times go to run.json and the summary's
+``seconds`` column.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from .catalog import PartSpec, part_stem
+from .flags import Feeder, failure_flags, part_flags, reached, recommended
+from .serialize import dumps
+
+SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientable", "min_outcome_size",
+                   "shortest_len", "min_window_deg", "max_tilt_deg", "best_faces", "flags", "error",
+                   "sha256", "cached", "seconds", "json")
+_INT = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len")
+_FLOAT = ("min_window_deg", "max_tilt_deg", "seconds")
+TMP_SUFFIX = ".tmp"
+
+
+def _file_mode() -> int:
+    """Permissions of a new file under the current umask (mkstemp's own are 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, flush it to disk, then rename it
+    over ``path``: a reader (or a killed run) sees the old file or the new one, never part."""
+    path = Path(path)
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TMP_SUFFIX)
+    try:
+        os.fchmod(fd, _file_mode())
+        with os.fdopen(fd, "wb") as f:
+            f.write(raw)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def write_if_changed(path: Path, text: str) -> None:
+    """Atomically write ``text`` unless the file already holds exactly it (a re-run of an
+    unchanged catalog then touches no part file)."""
+    try:
+        if Path(path).read_text(encoding="utf-8") == text:
+            return
+    except (OSError, UnicodeDecodeError):
+        pass
+    write_atomic(path, text)
+
+
+def json_path(part_id: str) -> str:
+    """Where a part's document lives, relative to the results folder."""
+    return f"parts/{part_stem(part_id)}.json"
+
+
+def part_document(spec: PartSpec, sha256: str, outcome: dict, feeder: Feeder) -> dict:
+    """The parts/<stem>.json document of one part from its analysis outcome
+    ({"status": "ok", "doc": plan document} or {"status": "error", "error": text})."""
+    source = {"file": spec.file, "sha256": sha256}
+    if outcome["status"] != "ok":
+        return {"part": spec.id, "status": "error", "error": outcome["error"], "source": source,
+                "notes": spec.notes, "flags": failure_flags(outcome["error"])}
+    doc = dict(outcome["doc"])
+    doc["part"] = spec.id  # the key exists (cached plans are stored without a name): order kept
+    doc["status"] = "ok"
+    doc["source"] = source
+    doc["notes"] = spec.notes
+    doc["flags"] = part_flags(doc, feeder)
+    return doc
+
+
+def summary_row(doc: dict, feeder: Feeder, cached: bool, seconds: float | None) -> dict:
+    """One summary row from a part document (strategy columns: the recommended strategy)."""
+    row = {c: None for c in SUMMARY_COLUMNS}
+    row.update(part=doc["part"], status=doc["status"], file=doc["source"]["file"], sha256=doc["source"]["sha256"],
+               flags=";".join(f["code"] for f in doc["flags"]), error=doc.get("error", ""),
+               cached=cached, seconds=seconds, json=json_path(doc["part"]), best_faces="")
+    if doc["status"] == "ok":
+        best = recommended(doc, feeder)
+        row.update(n_faces=len(doc["faces"]), n_stable=sum(f["stable"] for f in doc["faces"]),
+                   n_orientable=len(doc["orientable_faces"]),
+                   min_outcome_size=min((len(o["faces"]) for o in doc["outcomes"]), default=None))
+        if best is not None:
+            row.update(shortest_len=best["length"], min_window_deg=best["min_window_deg"],
+                       max_tilt_deg=max(best["tilts_deg"], default=0.0),
+                       best_faces=";".join(str(f) for f in reached(best)))
+    return row
+
+
+def summary_frame(rows: list) -> pd.DataFrame:
+    """The summary table, sorted by part id, with fixed column types (nullable integers)."""
+    df = pd.DataFrame(sorted(rows, key=lambda r: r["part"]), columns=list(SUMMARY_COLUMNS))
+    for c in _INT:
+        df[c] = df[c].astype("Int64")
+    for c in _FLOAT:
+        df[c] = df[c].astype("float64")
+    df["cached"] = df["cached"].astype("bool")
+    for c in set(SUMMARY_COLUMNS) - set(_INT) - set(_FLOAT) - {"cached"}:
+        df[c] = df[c].fillna("").astype("str")
+    return df
+
+
+def write_summary(out: Path, rows: list) -> pd.DataFrame:
+    df = summary_frame(rows)
+    write_atomic(out / "summary.csv", df.to_csv(index=False, lineterminator="\n"))
+    write_atomic(out / "summary.parquet", df.to_parquet(index=False))
+    return df
+
+
+def write_run_manifest(out: Path, manifest: dict) -> None:
+    write_atomic(out / "run.json", json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
+
+
+def write_part(out: Path, doc: dict) -> None:
+    write_if_changed(out / json_path(doc["part"]), dumps(doc))
+
+
+def read_summary(out: Path) -> list:
+    """The rows of a results folder's summary.csv (all values as text)."""
+    path = Path(out) / "summary.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{out}: not a results folder (no summary.csv)")
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
