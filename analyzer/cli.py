@@ -1,8 +1,16 @@
-"""Command line: ``analyzer plan PART`` (one part)."""
+"""Command line: ``analyzer plan PART`` (one part), ``analyzer run [CATALOG]`` (a catalog
+into a results folder) and ``analyzer report RESULTS_DIR`` (its HTML/PDF reports).
+
+Exit codes: 0 done; 1 ``run --fail-on`` found what it was asked to fail on; 2 the command
+could not do its work (bad arguments or manifest, folder locked, reports failed);
+130 interrupted.
+"""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 
 from .analyze import PlanParams, Target, analyze_part
 from .errors import AnalyzerError
@@ -51,6 +59,98 @@ def cmd_plan(args) -> int:
         sys.stdout.write(plan_table(plan, str(args.part)))
     return 0
 
+DEMO_CATALOG, DEMO_OUT = Path("catalogs/demo"), Path("reports/demo")
+
+
+def _render(out: Path, jobs: int, pdf: str) -> dict:
+    from .report import render_reports  # the reports are optional at import time
+    return render_reports(out, jobs=jobs, pdf=pdf)
+
+
+def summary_text(result, catalog_arg: str, limit: int = 8) -> str:
+    """The one-screen end-of-run summary."""
+    from .compare import comparison_lines
+
+    c, n = result.counts, len(result.rows)
+    lines = [f"analyzer run: {catalog_arg} -> {result.out}",
+             f"  {n} parts: {c['ok']} ok, {c['flagged']} flagged, {c['error']} failed"
+             f"   ({result.computed} analysed, {result.cached} cached) in {result.seconds:.1f} s"]
+    if result.flagged:
+        lines.append("  flagged:")
+        lines += [f"    {part:<28} {flags.replace(';', ', ')}" for part, flags in result.flagged[:limit]]
+        if len(result.flagged) > limit:
+            lines.append(f"    … and {len(result.flagged) - limit} more (summary.csv)")
+    failed = [r for r in result.rows if r["status"] == "error"]
+    if failed:
+        lines.append("  failed:")
+        for r in failed[:limit]:
+            err = r["error"] if len(r["error"]) <= 100 else r["error"][:99] + "…"
+            lines.append(f"    {r['part']:<28} {err}")
+        if len(failed) > limit:
+            lines.append(f"    … and {len(failed) - limit} more (summary.csv)")
+    if result.comparison is not None:
+        lines.append(f"  since {result.comparison['previous']}:")
+        lines += comparison_lines(result.comparison)
+    if result.report_error:
+        lines.append(f"  reports FAILED: {result.report_error}")
+    elif result.report is not None:
+        lines.append(f"  report: {result.out / 'index.html'}")
+    lines.append(f"  results: {result.out / 'summary.csv'}")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_run(args) -> int:
+    from .catalog import load_catalog
+    from .pipeline import run_catalog
+
+    if args.catalog is None:
+        catalog_dir, out = DEMO_CATALOG, Path(args.out) if args.out else DEMO_OUT
+        if not catalog_dir.is_dir():
+            raise ValueError(f"no CATALOG given and {catalog_dir} does not exist here ({os.getcwd()}); "
+                             "pass a catalog folder or run from the analyzer checkout")
+    else:
+        catalog_dir = Path(args.catalog)
+        out = Path(args.out) if args.out else Path("reports") / catalog_dir.resolve().name
+    catalog = load_catalog(catalog_dir, time_limit_s=args.timeout)
+    report = None if args.no_report else (lambda folder: _render(folder, args.jobs, args.pdf))
+    result = run_catalog(catalog, out, jobs=args.jobs, backend=args.backend, scheduler=args.scheduler,
+                         compare_with=args.compare, report=report)
+    sys.stdout.write(summary_text(result, str(catalog_dir)))
+    if result.report_error:
+        return 2
+    c = result.counts
+    if args.fail_on == "error" and c["error"] or args.fail_on == "flagged" and (c["error"] or c["flagged"]):
+        return 1
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .pipeline import output_lock
+
+    out = Path(args.results)
+    if not (out / "summary.csv").is_file():
+        raise ValueError(f"{out}: not a results folder (no summary.csv); make one with 'analyzer run'")
+    with output_lock(out):
+        written = _render(out, args.jobs, args.pdf)
+    print(f"report: {out / 'index.html'}")
+    for key, value in sorted((written or {}).items()):
+        print(f"  {key}: {value}")
+    return 0
+
+
+def _jobs(text: str) -> int:
+    n = int(text)
+    if n == 0 or n < -1:
+        raise argparse.ArgumentTypeError(f"--jobs must be a positive number of processes or -1 (all cores), got {text}")
+    return n
+
+
+def _seconds(text: str) -> float:
+    x = float(text)
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"--timeout must be a positive number of seconds, got {text}")
+    return x
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="analyzer", description="Tilting-table orientation planner for part meshes.")
@@ -65,6 +165,31 @@ def build_parser() -> argparse.ArgumentParser:
                    help="angle tolerance of a --target direction (default 5)")
     add_plan_options(p)
     p.set_defaults(func=cmd_plan)
+
+    r = sub.add_parser("run", help="analyse every part of a catalog folder into a results folder",
+                       description="Analyse a catalog (a folder of meshes, optional catalog.toml; see docs/catalog.md). "
+                                   f"Without CATALOG: {DEMO_CATALOG} into {DEMO_OUT}, relative to the current directory.")
+    r.add_argument("catalog", nargs="?", help=f"catalog folder (default {DEMO_CATALOG})")
+    r.add_argument("--out", help=f"results folder (default {DEMO_OUT} for the demo, else reports/<catalog name>)")
+    r.add_argument("--jobs", type=_jobs, default=-1, metavar="N", help="worker processes (default -1: all cores)")
+    r.add_argument("--backend", choices=["loky", "dask"], default="loky",
+                   help="loky: processes on this machine (default); dask: a Dask cluster (--scheduler)")
+    r.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address for --backend dask, e.g. tcp://host:8786")
+    r.add_argument("--timeout", type=_seconds, metavar="SECONDS",
+                   help="per-part time limit (default: catalog.toml's time_limit_s, else 300)")
+    r.add_argument("--fail-on", choices=["flagged", "error"],
+                   help="exit 1 if any part failed (error) or failed or is flagged (flagged)")
+    r.add_argument("--compare", metavar="DIR", help="a previous results folder: list what changed since")
+    r.add_argument("--pdf", choices=["all", "flagged", "none"], default="all",
+                   help="parts in report.pdf (default all)")
+    r.add_argument("--no-report", action="store_true", help="write the results only, no HTML/PDF reports")
+    r.set_defaults(func=cmd_run)
+
+    q = sub.add_parser("report", help="(re)write the HTML/PDF reports of a results folder")
+    q.add_argument("results", help="results folder written by 'analyzer run'")
+    q.add_argument("--jobs", type=_jobs, default=-1, metavar="N", help="worker processes (default -1: all cores)")
+    q.add_argument("--pdf", choices=["all", "flagged", "none"], default="all", help="parts in report.pdf (default all)")
+    q.set_defaults(func=cmd_report)
     return parser
 
 
@@ -76,6 +201,9 @@ def main(argv=None) -> int:
     except (AnalyzerError, ValueError) as exc:
         print(f"analyzer: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("analyzer: interrupted; finished parts are kept, run again to resume", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

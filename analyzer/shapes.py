@@ -102,3 +102,56 @@ def random_polytope(rng: np.random.Generator, n_points: int = 12) -> np.ndarray:
     p = rng.normal(size=(n_points, 3))
     p /= np.linalg.norm(p, axis=1)[:, None]
     return p * rng.uniform(0.5, 1.5, size=3)
+
+
+def extrude(polygon, height: float, kernel=None) -> trimesh.Trimesh:
+    """A prism over a star-shaped 2-D polygon (counter-clockwise corners), from z = 0 to
+    ``height``: watertight and outward-wound, for non-convex parts (L-bracket, T-part).
+
+    kernel: a point from which every corner is visible (default: the corners' mean);
+    each cap is a fan of triangles around it, which is valid exactly for such a point.
+    """
+    ring = np.asarray(polygon, dtype=float)
+    n = len(ring)
+    c = ring.mean(axis=0) if kernel is None else np.asarray(kernel, dtype=float)
+    verts = np.vstack([np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, height)],
+                       [[c[0], c[1], 0.0], [c[0], c[1], height]]])
+    bottom, top = 2 * n, 2 * n + 1
+    tris = []
+    for i in range(n):
+        j = (i + 1) % n
+        tris += [[i, j, n + j], [i, n + j, n + i], [bottom, j, i], [top, n + i, n + j]]
+    return trimesh.Trimesh(verts, np.array(tris), process=False)
+
+
+def hex_nut(across_flats: float = 1.0, hole: float = 0.5, height: float = 0.4, segments: int = 4) -> trimesh.Trimesh:
+    """A hexagonal nut: a hexagonal prism with a round hole (polygon of 6 * ``segments``
+    sides) along z, from z = 0 to ``height``; watertight, outward-wound, not convex."""
+    m = 6 * segments
+    t = 2 * np.pi * np.arange(m) / m
+    corners = across_flats / np.sqrt(3) * np.stack(
+        [np.cos(np.pi / 3 * np.arange(7)), np.sin(np.pi / 3 * np.arange(7))], axis=1)
+    # The outer ring carries as many points as the hole (each hexagon side split evenly)
+    # so that the caps are quads between matching outer and inner points.
+    s = np.arange(m) / segments
+    k = np.floor(s).astype(int)
+    outer = corners[k] + (s - k)[:, None] * (corners[k + 1] - corners[k])
+    inner = hole / 2 * np.stack([np.cos(t), np.sin(t)], axis=1)
+    verts = np.vstack([np.c_[outer, np.zeros(m)], np.c_[outer, np.full(m, height)],
+                       np.c_[inner, np.zeros(m)], np.c_[inner, np.full(m, height)]])
+    ob, ot, ib, it = 0, m, 2 * m, 3 * m
+    tris = []
+    for i in range(m):
+        j = (i + 1) % m
+        tris += [[ob + i, ob + j, ot + j], [ob + i, ot + j, ot + i],  # outer wall
+                 [ib + j, ib + i, it + i], [ib + j, it + i, it + j],  # hole wall (faces inwards)
+                 [ot + i, ot + j, it + j], [ot + i, it + j, it + i],  # top
+                 [ob + j, ob + i, ib + i], [ob + j, ib + i, ib + j]]  # bottom
+    return trimesh.Trimesh(verts, np.array(tris), process=False)
+
+
+def wedge(length: float, width: float, height: float) -> trimesh.Trimesh:
+    """A right-triangle prism: base ``length`` x ``width`` on z = 0, sloping from
+    ``height`` at x = 0 down to 0 at x = ``length``."""
+    pts = [(0, 0, 0), (length, 0, 0), (0, 0, height), (0, width, 0), (length, width, 0), (0, width, height)]
+    return convex_mesh(pts)
