@@ -115,7 +115,7 @@ def _child(analyze, task: dict, limit_s: float, w: int) -> None:
         signal.setitimer(signal.ITIMER_REAL, limit_s + _ORPHAN_GRACE_S)
         os.chdir(task["root"])
         try:
-            outcome = {"status": "ok", "doc": analyze(task)}
+            outcome = {"status": "ok", "doc": analyze(task), "cacheable": True}
         except (AnalyzerError, ValueError) as exc:
             outcome = {"status": "error", "error": str(exc), "cacheable": True}
         except SourceChanged as exc:
@@ -341,7 +341,7 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
             calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, analyze) for pid, task in todo)
             for pid, outcome in parallel(calls) if todo else ():
                 if outcome.pop("cacheable", False):
-                    write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome, sort_keys=True))
+                    write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # key order is the document's
                 outcomes[pid] = {**outcome, "cached": False}
                 write_part(out, part_document(specs[pid], shas[pid], outcome, catalog.feeder))
                 bar.part(pid, outcome)

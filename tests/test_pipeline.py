@@ -1,0 +1,329 @@
+"""Catalog runs end to end: outputs, determinism across jobs and backends, caching and
+resume after SIGKILL, isolation of timeouts and crashes, the lock, compare, the CLI."""
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analyzer.catalog import load_catalog, part_stem
+from analyzer.cli import main
+from analyzer.pipeline import analyze_task, output_lock, run_catalog
+from analyzer.shapes import Coin, SplitCoin, box, convex_mesh, extrude, prism, random_polytope, wedge
+
+MANIFEST = """
+[defaults]
+time_limit_s = 60
+[feeder]
+tilt_accuracy_deg = 0.5
+max_tilt_deg = 75
+max_wobbles = 3
+[[part]]
+id = "coin"
+file = "coin.stl"
+com = [0.0, 0.0, -0.05]
+notes = "the paper's coin"
+[[part]]
+id = "split_coin"
+file = "split_coin.stl"
+com = [0.0, 0.0, -0.05]
+"""
+
+
+def make_catalog(root: Path) -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    meshes = {
+        "coin.stl": Coin().mesh(), "split_coin.stl": SplitCoin().mesh(), "boxes/brick.stl": box(2, 1, 0.5),
+        "wedges/wedge.stl": wedge(2, 1, 0.7), "wedges/shallow.stl": wedge(3, 1, 0.4),
+        "brackets/l_bracket.stl": extrude([(0, 0), (2, 0), (2, 0.4), (0.4, 0.4), (0.4, 1.5), (0, 1.5)], 1.0,
+                                          kernel=(0.2, 0.2)),
+    }
+    for rel, m in meshes.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        m.export(root / rel, file_type="stl")
+    (root / "catalog.toml").write_text(MANIFEST, encoding="utf-8")
+    return root
+
+
+@pytest.fixture
+def catalog_dir(tmp_path):
+    return make_catalog(tmp_path / "cat")
+
+
+def part_files(out: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted((out / "parts").glob("*.json"))}
+
+
+def run(root, out, **kw):
+    return run_catalog(load_catalog(root), out, log=io.StringIO(), progress=False, **kw)
+
+
+def test_outputs_follow_the_contract(catalog_dir, tmp_path):
+    out = tmp_path / "out"
+    res = run(catalog_dir, out, jobs=1)
+    ids = ["boxes/brick", "brackets/l_bracket", "coin", "split_coin", "wedges/shallow", "wedges/wedge"]
+    summary = pd.read_csv(out / "summary.csv", keep_default_na=False)
+    assert summary["part"].tolist() == ids
+    for col in ("part", "status", "file", "n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len",
+                "min_window_deg", "max_tilt_deg", "flags", "error", "sha256", "seconds", "json"):
+        assert col in summary.columns
+    parquet = pd.read_parquet(out / "summary.parquet")
+    assert parquet["part"].tolist() == ids and list(parquet.columns) == list(summary.columns)
+    coin = summary.set_index("part").loc["coin"]
+    assert coin["status"] == "ok" and coin["n_faces"] == 26 and coin["n_orientable"] == 1
+    assert coin["json"] == "parts/coin.json"
+    brick = summary.set_index("part").loc["boxes/brick"]
+    assert brick["flags"] == "no_single_face"
+    shallow = summary.set_index("part").loc["wedges/shallow"]
+    assert "window_too_narrow" in shallow["flags"].split(";")
+
+    doc = json.loads((out / "parts" / "coin.json").read_text())
+    assert doc["part"] == "coin" and doc["status"] == "ok" and doc["notes"] == "the paper's coin"
+    assert doc["source"]["file"] == "coin.stl" and len(doc["source"]["sha256"]) == 64
+    assert doc["com"] == [0.0, 0.0, -0.05] and doc["com_source"] == "given"
+    assert sorted(p.name for p in (out / "parts").iterdir()) == sorted(f"{part_stem(i)}.json" for i in ids)
+
+    manifest = json.loads((out / "run.json").read_text())
+    assert manifest["counts"] == res.counts and sum(res.counts.values()) == 6
+    assert manifest["params"]["model"] == "physical" and manifest["feeder"]["max_tilt_deg"] == 75
+    assert [p["part"] for p in manifest["parts"]] == ids
+    assert manifest["started"].endswith("Z") and manifest["finished"] >= manifest["started"]
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_same_bytes_for_any_jobs_rerun_recomputes_nothing_and_change_recomputes_one(catalog_dir, tmp_path):
+    r1 = run(catalog_dir, tmp_path / "j1", jobs=1)
+    r2 = run(catalog_dir, tmp_path / "j2", jobs=2)
+    assert r1.computed == r2.computed == 6
+    assert part_files(tmp_path / "j1") == part_files(tmp_path / "j2")
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "j2" / "parts").iterdir()}
+
+    again = run(catalog_dir, tmp_path / "j2", jobs=2)
+    assert again.computed == 0 and again.cached == 6
+    assert part_files(tmp_path / "j2") == part_files(tmp_path / "j1")
+    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "j2" / "parts").iterdir()} == before
+
+    box(2, 1, 0.6).export(catalog_dir / "boxes" / "brick.stl", file_type="stl")
+    changed = run(catalog_dir, tmp_path / "j2", jobs=2)
+    assert changed.computed == 1
+    new = part_files(tmp_path / "j2")
+    old = part_files(tmp_path / "j1")
+    assert new["boxes__brick.json"] != old["boxes__brick.json"]
+    assert {k: v for k, v in new.items() if k != "boxes__brick.json"} == \
+           {k: v for k, v in old.items() if k != "boxes__brick.json"}
+
+
+BAD_FILES = {
+    "bad/empty.stl": b"",
+    "bad/truncated.stl": None,  # filled in below from a real binary STL
+    "bad/garbage.stl": b"solid x\n facet normal what is this\n endfacet\nendsolid\n",
+    "bad/not_a_mesh.obj": b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4,
+    "bad/nan.stl": None,
+    "bad/flat.stl": None,
+}
+
+
+def write_bad_files(root: Path) -> None:
+    import trimesh
+    good = box().export(file_type="stl")
+    files = dict(BAD_FILES)
+    files["bad/truncated.stl"] = good[: len(good) // 2]
+    v = np.array(box().vertices)
+    v[0, 0] = np.nan
+    files["bad/nan.stl"] = trimesh.Trimesh(v, box().faces, process=False).export(file_type="stl")
+    flat = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], [[0, 1, 2], [1, 3, 2]], process=False)
+    files["bad/flat.stl"] = flat.export(file_type="stl")
+    for rel, data in files.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_bytes(data)
+    with open(root / "catalog.toml", "a", encoding="utf-8") as f:
+        f.write('[[part]]\nid = "ghost"\nfile = "missing/ghost.stl"\n'
+                '[[part]]\nid = "escape"\nfile = "../outside.stl"\n'
+                '[[part]]\nid = "badcom"\nfile = "coin.stl"\ncom = [0, 0]\n')
+
+
+def test_bad_inputs_are_error_rows_and_leave_the_others_byte_identical(catalog_dir, tmp_path):
+    run(catalog_dir, tmp_path / "clean", jobs=2)
+    clean = part_files(tmp_path / "clean")
+    write_bad_files(catalog_dir)
+    res = run(catalog_dir, tmp_path / "dirty", jobs=2)
+    dirty = part_files(tmp_path / "dirty")
+    assert {k: dirty[k] for k in clean} == clean
+    rows = {r["part"]: r for r in res.rows}
+    expect = {"bad/empty": "empty", "bad/truncated": "", "bad/garbage": "", "bad/not_a_mesh": "",
+              "bad/nan": "NaN", "bad/flat": "", "ghost": "no such file", "escape": "outside the catalog folder",
+              "badcom": "'com'"}
+    for part, words in expect.items():
+        r = rows[part]
+        assert r["status"] == "error" and r["flags"] == "analysis_failed", part
+        assert words in r["error"] and r["error"], part
+        assert "internal error" not in r["error"], (part, r["error"])
+        doc = json.loads((tmp_path / "dirty" / r["json"]).read_text())
+        assert doc["status"] == "error" and doc["error"] == r["error"]
+        assert doc["flags"][0]["code"] == "analysis_failed" and r["error"] in doc["flags"][0]["reason"]
+    assert res.counts["error"] == len(expect)
+    for rel in ("bad/truncated.stl", "bad/garbage.stl", "bad/empty.stl"):
+        assert rows[rel[:-4]]["error"].startswith(rel)  # names the file as the catalog does
+
+
+# -- isolation: timeouts and dying workers ------------------------------------------
+
+def sleepy_analyze(task):
+    if "shallow" in task["file"]:
+        time.sleep(120)
+    return analyze_task(task)
+
+
+def crashing_analyze(task):
+    if "shallow" in task["file"]:
+        os._exit(3)
+    if "brick" in task["file"]:
+        os.kill(os.getpid(), signal.SIGSEGV)
+    return analyze_task(task)
+
+
+def test_a_part_past_the_time_limit_is_stopped_and_reported(catalog_dir, tmp_path):
+    clean = tmp_path / "clean"
+    run(catalog_dir, clean, jobs=1)
+    cat = load_catalog(catalog_dir, time_limit_s=2)
+    res = run_catalog(cat, tmp_path / "out", jobs=2, analyze=sleepy_analyze, log=io.StringIO(), progress=False)
+    rows = {r["part"]: r for r in res.rows}
+    assert rows["wedges/shallow"]["status"] == "error"
+    assert "time limit of 2 s" in rows["wedges/shallow"]["error"]
+    others = {k: v for k, v in part_files(tmp_path / "out").items() if k != "wedges__shallow.json"}
+    assert others == {k: v for k, v in part_files(clean).items() if k != "wedges__shallow.json"}
+    # not cached: the next run tries again
+    again = run_catalog(load_catalog(catalog_dir), tmp_path / "out", jobs=1, log=io.StringIO(), progress=False)
+    assert again.computed == 1 and {r["part"]: r["status"] for r in again.rows}["wedges/shallow"] == "ok"
+
+
+def test_a_dying_worker_fails_only_its_part(catalog_dir, tmp_path):
+    clean = tmp_path / "clean"
+    run(catalog_dir, clean, jobs=1)
+    res = run(catalog_dir, tmp_path / "out", jobs=2, analyze=crashing_analyze)
+    rows = {r["part"]: r for r in res.rows}
+    assert "died (exit code 3)" in rows["wedges/shallow"]["error"]
+    assert "died (killed by signal SIGSEGV)" in rows["boxes/brick"]["error"]
+    assert res.counts["error"] == 2 and res.computed == 6
+    crashed = {"wedges__shallow.json", "boxes__brick.json"}
+    assert {k: v for k, v in part_files(tmp_path / "out").items() if k not in crashed} == \
+           {k: v for k, v in part_files(clean).items() if k not in crashed}
+
+
+# -- the lock -------------------------------------------------------------------------
+
+def test_a_second_run_on_the_same_folder_is_refused(catalog_dir, tmp_path, capsys):
+    out = tmp_path / "out"
+    with output_lock(out):
+        rc = main(["run", str(catalog_dir), "--out", str(out), "--no-report", "--jobs", "1"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "in use by another analyzer run" in err and f"pid {os.getpid()}" in err
+    assert err.count("\n") == 1
+    assert not (out / "summary.csv").exists()
+    assert main(["run", str(catalog_dir), "--out", str(out), "--no-report", "--jobs", "1"]) == 0
+
+
+# -- kill and resume ------------------------------------------------------------------
+
+def big_catalog(root: Path, n: int = 40) -> Path:
+    rng = np.random.default_rng(11)
+    root.mkdir(parents=True)
+    for i in range(n):
+        convex_mesh(random_polytope(rng, 10 + i % 7)).export(root / f"p{i:02d}.stl", file_type="stl")
+    return root
+
+
+def test_sigkill_mid_run_then_resume_recomputes_only_unfinished(tmp_path):
+    root = big_catalog(tmp_path / "big")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "analyzer.cli", "run", str(root), "--out", str(out), "--jobs", "1", "--no-report"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((out / ".cache").glob("*.json"))) < 5:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    finished = len(list((out / ".cache").glob("*.json")))
+    assert 5 <= finished < 40, "the run must be killed part way"
+    assert not (out / "summary.csv").exists()
+    for p in (out / "parts").glob("*.json"):  # whatever was written is whole
+        assert json.loads(p.read_text())["status"] == "ok"
+
+    resumed = run(root, out, jobs=2)
+    assert resumed.computed == 40 - finished and resumed.cached == finished
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
+    run(root, tmp_path / "fresh", jobs=2)
+    assert part_files(out) == part_files(tmp_path / "fresh")
+
+
+# -- dask -----------------------------------------------------------------------------
+
+def test_dask_local_cluster_gives_the_same_bytes(catalog_dir, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    run(catalog_dir, tmp_path / "local", jobs=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        res = run(catalog_dir, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address)
+    assert res.computed == 6 and res.manifest["backend"] == "dask"
+    assert part_files(tmp_path / "dask") == part_files(tmp_path / "local")
+    local = pd.read_csv(tmp_path / "local" / "summary.csv").drop(columns="seconds")
+    dask = pd.read_csv(tmp_path / "dask" / "summary.csv").drop(columns="seconds")
+    pd.testing.assert_frame_equal(local, dask)
+
+
+# -- compare and the command line -----------------------------------------------------
+
+def test_compare_lists_what_changed(catalog_dir, tmp_path):
+    first = tmp_path / "first"
+    run(catalog_dir, first, jobs=2)
+    (catalog_dir / "wedges" / "wedge.stl").unlink()
+    box(1, 1.3, 1.7).export(catalog_dir / "boxes" / "odd.stl", file_type="stl")
+    toml = (catalog_dir / "catalog.toml").read_text().replace('com = [0.0, 0.0, -0.05]\nnotes', 'notes', 1)
+    (catalog_dir / "catalog.toml").write_text(toml)  # the coin loses its COM override: symmetric now
+    res = run(catalog_dir, tmp_path / "second", jobs=2, compare_with=first)
+    c = res.comparison
+    assert c["added"] == ["boxes/odd"] and c["removed"] == ["wedges/wedge"]
+    assert {"part": "coin", "codes": ["no_single_face"]} in c["newly_flagged"]
+    changed = {i["part"]: i["changes"] for i in c["strategies_changed"]}
+    assert list(changed) == ["coin"] and "no longer orientable" in changed["coin"][0]
+    assert json.loads((tmp_path / "second" / "compare.json").read_text()) == c
+
+
+def test_cli_run_summary_fail_on_and_log_lines(catalog_dir, tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["run", str(catalog_dir), "--out", str(out), "--no-report", "--jobs", "2"]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "6 parts: " in captured.out and "flagged" in captured.out and "boxes/brick" in captured.out
+    assert len(captured.out.splitlines()) <= 24
+    assert "[1/6]" in captured.err and "[6/6]" in captured.err  # plain lines: not a terminal
+    assert main(args + ["--fail-on", "flagged"]) == 1
+    assert main(args + ["--fail-on", "error"]) == 0
+    (catalog_dir / "broken.stl").write_bytes(b"")
+    assert main(args + ["--fail-on", "error"]) == 1
+    assert "broken" in capsys.readouterr().out
+
+
+def test_cli_run_without_arguments_runs_the_demo_folder(tmp_path, monkeypatch, capsys):
+    make_catalog(tmp_path / "catalogs" / "demo")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--no-report", "--jobs", "1"]) == 0
+    assert (tmp_path / "reports" / "demo" / "summary.csv").is_file()
+    monkeypatch.chdir(tmp_path / "catalogs")
+    assert main(["run", "--no-report"]) == 2
+    assert "catalogs/demo does not exist" in capsys.readouterr().err
+
+
+def test_cli_manifest_error_stops_before_any_work(catalog_dir, tmp_path, capsys):
+    (catalog_dir / "catalog.toml").write_text("[defaults]\nmodle = 'paper'\n")
+    out = tmp_path / "out"
+    assert main(["run", str(catalog_dir), "--out", str(out), "--no-report"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "modle" in err
+    assert not out.exists()
