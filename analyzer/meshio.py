@@ -1,40 +1,345 @@
-"""Reading part meshes from disk, with errors that say what is wrong with the file."""
+"""Reading part meshes from disk, with errors that say which file is wrong and why.
+
+A nightly run reads whatever designers drop into a share, so loading is defensive:
+
+* the file must be a non-empty regular file; its size is bounded before parsing
+  (``BYTES_PER_TRIANGLE`` per allowed triangle), so no file can exhaust memory;
+* STL is read here (binary with numpy, after checking the header's triangle count against
+  the file size; ASCII through trimesh), everything else through trimesh, with zip-based
+  and GLB containers checked first (a zip bomb or a file that only claims to be one is
+  refused before trimesh sees it);
+* more triangles than ``max_triangles`` (default ``MAX_TRIANGLES``, or the environment
+  variable ``ANALYZER_MAX_TRIANGLES``) is a clean refusal, checked from the binary STL
+  header before anything is read;
+* NaN/inf coordinates, no triangles, fewer than 4 distinct vertices or all vertices on a
+  plane or a line are refused with the file's name.
+
+What remains is repaired without changing the solid, and every repair is recorded in
+``mesh.metadata["warnings"]``: vertices closer than ``MERGE_TOL`` of the part's size in
+every coordinate are merged (relative, so a part of 1e-9 size is treated like one of
+size 1; trimesh's own merge is absolute and would collapse it), triangles with a repeated vertex and exact
+copies of a triangle are dropped, and a closed mesh with some (or all) triangles wound
+the wrong way is re-oriented so that it encloses a positive volume.  Only geometry is
+kept: colours, normals, texture coordinates and materials are ignored.
+"""
 from __future__ import annotations
 
 import os
+import stat
+import struct
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
-from .errors import MeshError
+from .errors import GeometryError, MeshError
 
-#: Refuse meshes larger than this many triangles unless the caller raises the limit.
+#: Refuse meshes with more triangles than this unless the caller raises the limit.
 MAX_TRIANGLES = 5_000_000
+#: Environment variable that overrides MAX_TRIANGLES for every load (e.g. a nightly run).
+LIMIT_ENV = "ANALYZER_MAX_TRIANGLES"
+#: File-size bound per allowed triangle: a generous ASCII STL facet takes ~400 bytes.
+BYTES_PER_TRIANGLE = 1024
+#: Coordinates closer than this fraction of the bounding-box diagonal are one value.
+MERGE_TOL = 1e-9
+#: Vertices within this fraction of the bounding-box diagonal of a plane (line) are flat.
+FLAT_TOL = 1e-9
+
+_ZIP_FORMATS = {"zip", "3mf"}
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 
 
-def load_mesh(path, max_triangles: int = MAX_TRIANGLES) -> trimesh.Trimesh:
+def default_max_triangles() -> int:
+    """The triangle limit: ``$ANALYZER_MAX_TRIANGLES`` if set, else MAX_TRIANGLES."""
+    text = os.environ.get(LIMIT_ENV)
+    if text is None:
+        return MAX_TRIANGLES
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value <= 0:
+        raise ValueError(f"{LIMIT_ENV} must be a positive integer, got {text!r}")
+    return value
+
+
+def load_mesh(path, max_triangles: int | None = None) -> trimesh.Trimesh:
     """Load one part as a single triangle mesh (scenes are concatenated).
 
-    Raises MeshError naming the file and the reason for missing, empty, unreadable or
-    non-mesh files and for meshes with no triangles or non-finite coordinates.
+    max_triangles: refuse larger meshes (default: ``default_max_triangles()``).
+    Raises MeshError (unreadable, not a mesh, too large) or GeometryError (non-finite,
+    flat, too few vertices), each message starting with the file's path.  Repairs made
+    while loading are listed in ``mesh.metadata["warnings"]``.
     """
     path = Path(path)
-    if not path.is_file():
-        raise MeshError(f"{path}: no such file")
-    if os.path.getsize(path) == 0:
-        raise MeshError(f"{path}: the file is empty")
+    limit = default_max_triangles() if max_triangles is None else int(max_triangles)
     try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
+        st = os.stat(path)
+    except OSError as exc:
+        raise MeshError(f"{path}: cannot be opened ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise MeshError(f"{path}: not a regular file")
+    if st.st_size == 0:
+        raise MeshError(f"{path}: the file is empty")
+    if st.st_size > limit * BYTES_PER_TRIANGLE:
+        raise MeshError(f"{path}: {st.st_size} bytes is too large for the limit of {limit} triangles")
+    ext = path.suffix.lower().lstrip(".")
+    if not ext:
+        raise MeshError(f"{path}: no file extension to tell the mesh format")
+    if ext == "stl":
+        vertices, faces = _read_stl(path, st.st_size, limit)
+    else:
+        vertices, faces = _read_other(path, ext, st.st_size, limit)
+    if len(faces) == 0:
+        raise MeshError(f"{path}: the file contains no triangles")
+    if len(faces) > limit:
+        raise MeshError(f"{path}: {len(faces)} triangles exceed the limit of {limit}")
+    if not np.all(np.isfinite(vertices)):
+        raise GeometryError(f"{path}: vertices contain NaN or infinite coordinates")
+    return _clean(path, vertices, faces)
+
+
+def _read_stl(path: Path, size: int, limit: int):
+    with open(path, "rb") as fh:
+        head = fh.read(84)
+    count = struct.unpack("<I", head[80:84])[0] if len(head) == 84 else -1
+    if count >= 0 and size == 84 + 50 * count:  # binary, even if the header says "solid"
+        if count > limit:
+            raise MeshError(f"{path}: {count} triangles exceed the limit of {limit}")
+        data = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
+        vertices = data["v"].reshape(-1, 3).astype(np.float64)
+        return vertices, np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
+    binary_reason = (
+        f"the header announces {count} triangles ({84 + 50 * count} bytes) but the file has {size} bytes"
+        if count >= 0 else f"only {size} bytes, shorter than a binary STL header"
+    )
+    if not head.lstrip().lower().startswith(b"solid"):
+        raise MeshError(f"{path}: truncated or corrupt binary STL: {binary_reason}")
+    try:
+        text = path.read_bytes().decode("ascii")
+    except UnicodeDecodeError:
+        raise MeshError(
+            f"{path}: neither a complete binary STL ({binary_reason}) nor ASCII STL text"
+        ) from None
+    try:
+        kwargs = trimesh.exchange.stl.load_stl_ascii(_TextFile(text))
+    except Exception as exc:  # the parser raises many types on garbage
+        raise MeshError(f"{path}: ASCII STL cannot be parsed ({type(exc).__name__}: {exc})") from None
+    vertices = np.asarray(kwargs.get("vertices", np.zeros((0, 3))), dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(kwargs.get("faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+    return vertices, faces
+
+
+class _TextFile:
+    """The minimal file object trimesh's ASCII STL parser reads from."""
+
+    def __init__(self, text: str):
+        self._text = text
+
+    def read(self) -> str:
+        return self._text
+
+
+def _read_other(path: Path, ext: str, size: int, limit: int):
+    if ext not in trimesh.available_formats():
+        raise MeshError(f"{path}: .{ext} is not a mesh format (STL, OBJ, PLY, OFF, GLB, ... are)")
+    if ext in _ZIP_FORMATS:
+        _check_zip(path, limit)
+    elif ext == "glb":
+        _check_glb(path, size)
+    try:
+        loaded = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
+    except ModuleNotFoundError as exc:
+        raise MeshError(f"{path}: reading .{ext} files needs the Python package {exc.name!r}") from None
     except Exception as exc:  # trimesh raises many types for corrupt input
         raise MeshError(f"{path}: cannot be read as a mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(loaded, trimesh.Trimesh):
-        raise MeshError(f"{path}: contains no triangle mesh")
-    if len(loaded.faces) == 0 or len(loaded.vertices) == 0:
-        raise MeshError(f"{path}: the mesh has no triangles")
-    if len(loaded.faces) > max_triangles:
-        raise MeshError(f"{path}: {len(loaded.faces)} triangles exceed the limit of {max_triangles}")
-    if not np.all(np.isfinite(loaded.vertices)):
-        raise MeshError(f"{path}: vertices contain NaN or infinite coordinates")
-    loaded.merge_vertices()
-    return loaded
+        raise MeshError(f"{path}: contains no triangle mesh (read as {type(loaded).__name__})")
+    vertices = np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
+    if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise MeshError(f"{path}: triangles refer to vertices that do not exist")
+    return vertices, faces
+
+
+def _check_zip(path: Path, limit: int) -> None:
+    if not zipfile.is_zipfile(path):
+        raise MeshError(f"{path}: not a zip archive, although its extension says so")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            unpacked = sum(info.file_size for info in zf.infolist())
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise MeshError(f"{path}: corrupt zip archive ({exc})") from None
+    if unpacked > limit * BYTES_PER_TRIANGLE:
+        raise MeshError(f"{path}: unpacks to {unpacked} bytes, too large for the limit of {limit} triangles")
+
+
+def _check_glb(path: Path, size: int) -> None:
+    with open(path, "rb") as fh:
+        head = fh.read(12)
+    if len(head) < 12 or head[:4] != b"glTF":
+        raise MeshError(f"{path}: not a GLB file (no 'glTF' signature)")
+    version, length = struct.unpack("<II", head[4:12])
+    if version != 2:
+        raise MeshError(f"{path}: GLB version {version}; only version 2 is supported")
+    if length != size:
+        raise MeshError(f"{path}: truncated or corrupt GLB: the header announces {length} bytes, the file has {size}")
+
+
+def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    """Merge equal vertices, drop degenerate and duplicate triangles, fix winding."""
+    warnings = []
+    vertices, inverse = _merge_exact(vertices + 0.0)  # + 0.0 turns -0.0 into 0.0
+    vertices, again = _merge_exact(_snap(vertices, MERGE_TOL))
+    faces = again[inverse[faces]]
+    _check_solid(path, vertices)
+
+    degenerate = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
+    if degenerate.any():
+        faces = faces[~degenerate]
+        warnings.append(f"dropped {int(degenerate.sum())} degenerate triangles (a repeated vertex)")
+    if len(faces) == 0:
+        raise GeometryError(f"{path}: every triangle is degenerate")
+    # Rotate each triangle to start at its smallest index: equal rows are exact copies
+    # with the same winding (an opposite-wound copy is a different row and is kept).
+    start = np.argmin(faces, axis=1)
+    rot = faces[np.arange(len(faces))[:, None], (start[:, None] + np.arange(3)) % 3]
+    nv = np.int64(len(vertices))
+    order, first = _lexsort_groups([rot[:, 2], rot[:, 0] * nv + rot[:, 1]])
+    keep = order[first]
+    if len(keep) < len(faces):
+        warnings.append(f"dropped {len(faces) - len(keep)} duplicated triangles")
+        faces = faces[np.sort(keep)]
+
+    faces, note = _orient(faces, vertices)
+    if note:
+        warnings.append(note)
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    mesh.metadata["warnings"] = warnings
+    return mesh
+
+
+def _merge_exact(vertices: np.ndarray):
+    """Unique rows of ``vertices`` (bitwise equal) and the inverse map, in sorted order.
+
+    Sorting the integer views of the coordinates is several times faster than
+    ``np.unique(axis=0)`` on millions of rows; float32 data (STL) packs into two keys.
+    """
+    if len(vertices) == 0:
+        return vertices, np.zeros(0, dtype=np.int64)
+    v32 = vertices.astype(np.float32)
+    if np.array_equal(v32, vertices):
+        bits = np.ascontiguousarray(v32).view(np.uint32)
+        keys = [bits[:, 2], (bits[:, 0].astype(np.uint64) << np.uint64(32)) | bits[:, 1]]
+    else:
+        bits = np.ascontiguousarray(vertices).view(np.uint64)
+        keys = [bits[:, 2], bits[:, 1], bits[:, 0]]
+    order, first = _lexsort_groups(keys)
+    inverse = np.empty(len(vertices), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return vertices[order[first]], inverse
+
+
+def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
+    """Per axis, chain coordinate values whose gaps are below ``tol`` times the
+    bounding-box diagonal and give the chain its value nearest zero.
+
+    CAD exporters write a vertex shared by several triangles as 0 in one and 1e-17 in
+    another; after snapping, vertices closer than the tolerance in every coordinate are
+    bitwise equal.  Chaining per axis has no cell boundaries to straddle, and float32
+    coordinates are never that close except near zero.
+    """
+    size = float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    out = np.empty_like(vertices)
+    for k in range(3):
+        values, inverse = np.unique(vertices[:, k], return_inverse=True)
+        chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
+        nearest_zero = np.lexsort((np.abs(values), chain))
+        starts = np.flatnonzero(np.r_[True, np.diff(chain[nearest_zero]) > 0])
+        rep = values[nearest_zero[starts]]
+        out[:, k] = rep[chain][inverse.ravel()]
+    return out
+
+
+def _lexsort_groups(keys):
+    """Stable lexicographic order of rows given as integer key columns (least
+    significant first, as np.lexsort) and, along it, whether each row starts a group
+    of equal rows."""
+    order = np.arange(len(keys[0]))
+    for key in keys:  # stable sorts, least significant first: lexicographic
+        order = order[np.argsort(key[order], kind="stable")]
+    first = np.zeros(len(order), dtype=bool)
+    first[:1] = True
+    for key in keys:
+        k = key[order]
+        first[1:] |= k[1:] != k[:-1]
+    return order, first
+
+
+def _check_solid(path: Path, vertices: np.ndarray) -> None:
+    """Refuse vertex sets that span no volume: too few, coplanar or collinear."""
+    if len(vertices) < 4:
+        raise GeometryError(f"{path}: only {len(vertices)} distinct vertices, not a solid")
+    centred = vertices - vertices.mean(axis=0)
+    size = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    _, _, axes = np.linalg.svd(centred.T @ centred)
+    extents = np.ptp(centred @ axes.T, axis=0)  # along the principal axes, widest first
+    if extents[1] <= FLAT_TOL * size:
+        raise GeometryError(f"{path}: all vertices lie on one line, not a solid")
+    if extents[2] <= FLAT_TOL * size:
+        raise GeometryError(f"{path}: flat part: all vertices lie in one plane (zero volume)")
+
+
+def _orient(faces: np.ndarray, vertices: np.ndarray):
+    """Re-orient a closed mesh whose triangles are not consistently wound outward.
+
+    Only for meshes where every edge joins exactly two triangles (otherwise "inside" is
+    not defined and the centre of mass falls back to the hull, with a warning).  Two
+    triangles sharing an edge agree if they traverse it in opposite directions.  On the
+    double cover (triangle, flipped?) a connected component is a consistent orientation
+    of one piece; each piece keeps the winding of most of its triangles, and the whole
+    mesh is turned if it then encloses negative volume.
+    Returns (faces, note or None).
+    """
+    n = len(faces)
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    owner = np.tile(np.arange(n), 3)
+    nv = np.int64(len(vertices))
+    undirected = directed.min(axis=1) * nv + directed.max(axis=1)
+    _, edge_id, counts = np.unique(undirected, return_inverse=True, return_counts=True)
+    if not np.all(counts == 2):
+        return faces, None
+    order = np.argsort(edge_id, kind="stable")
+    a, b = order[0::2], order[1::2]  # the two half-edges of every edge
+    agree = directed[a, 0] != directed[b, 0]  # opposite directions: consistent
+    ta, tb = owner[a], owner[b]
+    # Node t is (triangle t, as wound), node t + n is (triangle t, flipped).
+    src = np.concatenate([ta, ta + n])
+    dst = np.where(agree, tb, tb + n)
+    dst = np.concatenate([dst, np.where(agree, tb + n, tb)])
+    graph = coo_matrix((np.ones(len(src)), (src, dst)), shape=(2 * n, 2 * n))
+    _, label = connected_components(graph, directed=False)
+    if np.any(label[:n] == label[n:]):
+        return faces, None  # non-orientable (a Moebius-like surface): leave it to the hull
+    _, piece = connected_components(
+        coo_matrix((np.ones(len(ta)), (ta, tb)), shape=(n, n)), directed=False)
+    root = np.zeros(piece.max() + 1, dtype=np.int64)
+    root[piece[::-1]] = np.arange(n)[::-1]  # the first triangle of every piece
+    flip = label[:n] != label[root[piece]]
+    # Within a piece keep the winding most of its triangles already have (so a cavity
+    # wound inwards stays a cavity); then turn everything if the solid is inside out.
+    mostly_flipped = np.bincount(piece, flip) * 2 > np.bincount(piece)
+    flip ^= mostly_flipped[piece]
+    oriented = np.where(flip[:, None], faces[:, ::-1], faces)
+    tri = (vertices - vertices.mean(axis=0))[oriented]
+    if np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() < 0:
+        flip = ~flip
+    if not flip.any():
+        return faces, None
+    out = np.where(flip[:, None], faces[:, ::-1], faces)
+    if flip.all():
+        return out, "every triangle was wound inwards; read them reversed"
+    return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours"
