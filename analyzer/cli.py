@@ -132,9 +132,9 @@ def cmd_report(args) -> int:
         raise ValueError(f"{out}: not a results folder (no summary.csv); make one with 'analyzer run'")
     with output_lock(out):
         written = _render(out, args.jobs, args.pdf)
-    print(f"report: {out / 'index.html'}")
-    for key, value in sorted((written or {}).items()):
-        print(f"  {key}: {value}")
+    print(f"report: {written['index']} ({len(written['parts'])} part pages)")
+    if written.get("pdf"):
+        print(f"pdf:    {written['pdf']}")
     return 0
 
 

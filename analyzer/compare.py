@@ -21,8 +21,8 @@ def _doc(folder: Path, row: dict) -> dict | None:
 
 
 def _strategies(doc: dict | None) -> dict:
-    """{what: strategy text} of a part document: each orientable face, and the target."""
-    if not doc or doc.get("status") != "ok":
+    """{what: strategy text} of an ok part document: each orientable face, and the target."""
+    if doc is None:
         return {}
 
     def text(s):
@@ -56,6 +56,8 @@ def compare_runs(previous, current) -> dict:
             result["newly_flagged"].append({"part": part, "codes": sorted(fa - fb)})
         if fb - fa:
             result["unflagged"].append({"part": part, "codes": sorted(fb - fa)})
+        if not b["status"] == a["status"] == "ok":
+            continue  # a part that failed on either side has no strategies to compare
         sb, sa = _strategies(_doc(previous, b)), _strategies(_doc(current, a))
         changes = []
         for what in sorted(set(sb) | set(sa), key=_natural):

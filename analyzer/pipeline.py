@@ -291,7 +291,8 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
     analyze:      task -> plan document (runs in the forked child; replaceable for tests).
     progress:     force the progress bar on or off (default: on when ``log`` is a terminal).
     log:          stream for progress lines (default sys.stderr).
-    compare_with: a previous results folder: the changes go to compare.json and the result.
+    compare_with: a previous results folder: the changes go to compare.json and the result,
+                  and its cache serves parts this folder's cache does not have.
     report:       out -> dict, run while the folder is still locked (the HTML/PDF reports).
     """
     from .compare import compare_runs
@@ -327,6 +328,11 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
             task = _task(catalog, spec, shas[spec.id])
             keys[spec.id] = cache_key(task)
             hit = _cache_get(cache, keys[spec.id])
+            if hit is None and previous is not None:
+                # A nightly run into a fresh folder reuses the previous night's work.
+                hit = _cache_get(previous / ".cache", keys[spec.id])
+                if hit is not None:
+                    write_atomic(cache / f"{keys[spec.id]}.json", json.dumps(hit))
             if hit is not None:
                 outcomes[spec.id] = {**hit, "cached": True}
             else:

@@ -287,6 +287,7 @@ def test_compare_lists_what_changed(catalog_dir, tmp_path):
     toml = (catalog_dir / "catalog.toml").read_text().replace('com = [0.0, 0.0, -0.05]\nnotes', 'notes', 1)
     (catalog_dir / "catalog.toml").write_text(toml)  # the coin loses its COM override: symmetric now
     res = run(catalog_dir, tmp_path / "second", jobs=2, compare_with=first)
+    assert res.computed == 2 and res.cached == 4  # the coin and the new box; the rest from first's cache
     c = res.comparison
     assert c["added"] == ["boxes/odd"] and c["removed"] == ["wedges/wedge"]
     assert {"part": "coin", "codes": ["no_single_face"]} in c["newly_flagged"]
