@@ -42,6 +42,10 @@ from .serialize import SCHEMA_VERSION, plan_to_dict
 #: A forked analysis outliving its time limit by this much (its worker gone) kills itself.
 _ORPHAN_GRACE_S = 10.0
 
+#: File descriptors of the locks this process holds: a forked child closes its copies, or a
+#: child outliving a killed run would keep the folder locked against the resuming run.
+_HELD_LOCKS: set = set()
+
 
 class RunLocked(AnalyzerError):
     """Another run holds the results folder."""
@@ -88,8 +92,10 @@ def output_lock(out: Path):
         f.truncate()
         f.write(f"pid {os.getpid()}, started {_now()}\n")
         f.flush()
+        _HELD_LOCKS.add(f.fileno())
         yield
     finally:
+        _HELD_LOCKS.discard(f.fileno())
         f.close()  # closing releases the lock
 
 
@@ -111,6 +117,8 @@ def analyze_task(task: dict) -> dict:
 def _child(analyze, task: dict, limit_s: float, w: int) -> None:
     """Body of the forked child: analyse, send the pickled outcome, exit without cleanup."""
     try:
+        for fd in _HELD_LOCKS:
+            os.close(fd)
         signal.signal(signal.SIGALRM, signal.SIG_DFL)
         signal.setitimer(signal.ITIMER_REAL, limit_s + _ORPHAN_GRACE_S)
         os.chdir(task["root"])

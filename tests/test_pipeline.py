@@ -328,3 +328,46 @@ def test_cli_manifest_error_stops_before_any_work(catalog_dir, tmp_path, capsys)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "modle" in err
     assert not out.exists()
+
+
+def test_a_part_outliving_a_killed_run_does_not_keep_the_folder_locked(catalog_dir, tmp_path):
+    """The forked child of a SIGKILLed run may still be running: the lock must not be its."""
+    out = tmp_path / "out"
+    code = ("import sys, time\n"
+            "from analyzer.catalog import load_catalog\n"
+            "from analyzer.pipeline import analyze_task, run_catalog\n"
+            "def slow(task):\n"
+            "    open(sys.argv[3], 'w').write(str(os.getpid()))\n"
+            "    time.sleep(60)\n"
+            "run_catalog(load_catalog(sys.argv[1]), sys.argv[2], jobs=1, analyze=slow)\n")
+    pidfile = tmp_path / "child.pid"
+    proc = subprocess.Popen([sys.executable, "-c", "import os\n" + code, str(catalog_dir), str(out), str(pidfile)],
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (pidfile.exists() and pidfile.read_text()):
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    orphan = int(pidfile.read_text())
+    try:
+        os.kill(orphan, 0)  # still running
+        with output_lock(out):  # refused (RunLocked) if the orphan held the lock
+            pass
+    finally:
+        os.kill(orphan, signal.SIGKILL)
+
+
+def test_hostile_file_names_stay_inside_the_results_folder(tmp_path):
+    root = tmp_path / "cat"
+    names = ["<b>bold<\\b>.stl", "$(touch pwned); ls.stl", "Déjà vu.stl", "名前.stl"]
+    for n in names:
+        (root / "sub").mkdir(parents=True, exist_ok=True)
+        (root / "sub" / n).write_bytes(box(1, 2, 3).export(file_type="stl"))
+    out = tmp_path / "out"
+    res = run(root, out, jobs=1)
+    assert res.counts["error"] == 0 and len(res.rows) == len(names)
+    files = sorted(p.name for p in (out / "parts").iterdir())
+    assert len(files) == len(names) and all(p.parent == out / "parts" for p in (out / "parts").iterdir())
+    docs = [json.loads((out / r["json"]).read_text()) for r in res.rows]
+    assert sorted(d["part"] for d in docs) == sorted(f"sub/{n[:-4]}" for n in names)
+    assert not (tmp_path / "pwned").exists() and not Path("pwned").exists()
