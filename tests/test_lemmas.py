@@ -1,0 +1,159 @@
+"""Property tests of the paper's lemmas and of the facts the shortest-strategy search
+uses, on random convex polytopes with a random interior centre of mass, against the
+naive reference semantics in tests/reference.py."""
+import itertools
+
+from hypothesis import HealthCheck, given, settings
+
+from analyzer import PlanParams, analyze_part
+from analyzer.classes import forward_projection
+from analyzer.strategy import Planner
+from analyzer.cover import from_bits, to_bits
+
+from parts import random_parts
+from reference import reference_of
+
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def plan_of(part, model="physical"):
+    pts, com = part
+    return analyze_part(pts, com=com, params=PlanParams(model=model))
+
+
+def F(plan, k, faces):
+    return frozenset(forward_projection(plan.hierarchy, k, faces).tolist())
+
+
+def lemma_setup(part):
+    plan = plan_of(part)
+    return plan, reference_of(plan).project
+
+
+@SETTINGS
+@given(random_parts())
+def test_recurrent_classes_match_reference(part):
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    for k in range(plan.spectrum.m + 1):
+        assert plan.hierarchy.recurrent[k].tolist() == ref.rec[k]
+        for f in range(plan.faces.n):
+            assert F(plan, k, [f]) == ref.project(k, [f])
+
+
+@SETTINGS
+@given(random_parts())
+def test_lemma_1(part):
+    """F_j(F_i({f})) is a subset of F_j({f}) for i < j."""
+    plan, P = lemma_setup(part)
+    m = plan.spectrum.m
+    for f in range(plan.faces.n):
+        for i, j in itertools.combinations(range(m + 1), 2):
+            assert P(j, P(i, [f])) <= P(j, [f])
+
+
+@SETTINGS
+@given(random_parts())
+def test_lemma_2(part):
+    """For C a recurrent class of G_l and i < j <= l: F_i(F_j(C)) is a subset of F_i(C)."""
+    plan, P = lemma_setup(part)
+    m = plan.spectrum.m
+    for l in range(m + 1):
+        for c in plan.hierarchy.classes[l]:
+            for i, j in itertools.combinations(range(l + 1), 2):
+                assert P(i, P(j, c)) <= P(i, c)
+
+
+@SETTINGS
+@given(random_parts())
+def test_lemma_3(part):
+    """From a union of recurrent classes of G_j, A_{j-1} then A_j changes nothing."""
+    plan, P = lemma_setup(part)
+    for j in range(1, plan.spectrum.m + 1):
+        classes = plan.hierarchy.classes[j]
+        for r in range(1, min(3, len(classes)) + 1):
+            for chosen in itertools.combinations(classes, r):
+                u = frozenset().union(*map(frozenset, chosen))
+                assert P(j, P(j - 1, u)) == u
+
+
+@SETTINGS
+@given(random_parts())
+def test_going_down_only_filters(part):
+    """After a wobble at a, a wobble at b < a leaves belief & R_b (strategy.py, fact 1)."""
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    planner = Planner(plan.hierarchy, plan.spectrum)
+    m = plan.spectrum.m
+    for a in range(1, m + 1):
+        after_a = ref.apply(ref.resting, [a])
+        for b in range(1, a):
+            assert to_bits(ref.apply(ref.resting, [a, b])) == to_bits(after_a) & planner.R[b]
+
+
+@SETTINGS
+@given(random_parts(), random_parts())
+def test_valleys_can_be_dropped(part, other):
+    """a > b < c gives the same belief as a, c, from any initial set (strategy.py, fact 2)."""
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    m = plan.spectrum.m
+    resting = sorted(ref.resting)
+    initials = [resting] + [resting[i::2] for i in range(2) if resting[i::2]]
+    for init in initials:
+        for a, b, c in itertools.product(range(1, m + 1), repeat=3):
+            if a > b < c:
+                assert ref.apply(init, [a, b, c]) == ref.apply(init, [a, c])
+
+
+@SETTINGS
+@given(random_parts(max_points=10))
+def test_exhaustive_search_agrees_with_planner(part):
+    """Against a plain BFS over every belief: the minimal outcomes are the canonical
+    ones (the paper's claim), and each has the planner's shortest length."""
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    dist = ref.bfs(ref.resting)
+    minimal = {b for b in dist if not any(o < b for o in dist)}
+    assert minimal == {frozenset(s.outcome) for s in plan.outcomes}
+    for s in plan.outcomes:
+        assert s.exact
+        assert len(s.actions) == dist[frozenset(s.outcome)]
+        assert ref.apply(ref.resting, s.actions) == frozenset(s.outcome)
+    m = plan.spectrum.m
+    canonical = set()
+    for j in range(m + 1):
+        top = ref.apply(ref.resting, range(1, j + 1))
+        canonical |= {ref.apply(top, range(j - 1, i - 1, -1)) for i in range(j + 1)}
+    assert min(map(len, canonical)) == min(map(len, minimal))
+
+
+def test_canonical_strategy_simulation():
+    """Planner.canonical runs A_1..A_j then A_{j-1}..A_i (checked on the coin, whose
+    canonical outcomes are known: up to A_4 leaves the bottom face, A_5 then A_4 too)."""
+    from analyzer.shapes import Coin
+
+    coin = Coin()
+    plan = analyze_part(coin.mesh(), com=coin.com)
+    planner = Planner(plan.hierarchy, plan.spectrum)
+    assert from_bits(planner.canonical(planner.resting, 4, 4)) == (0,)
+    assert from_bits(planner.canonical(planner.resting, 5, 4)) == (0,)
+    assert from_bits(planner.canonical(planner.resting, 3, 3)) == (0, 1)
+    assert len(from_bits(planner.canonical(planner.resting, 5, 5))) == coin.n + 2
+
+
+@SETTINGS
+@given(random_parts(max_points=10))
+def test_shortest_from_a_subset_matches_bfs(part):
+    """From a given initial subset (the rising search), shortest lengths match the BFS."""
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    resting = sorted(ref.resting)
+    planner = Planner(plan.hierarchy, plan.spectrum)
+    for init in {tuple(resting[::2]), tuple(resting[1::2]), tuple(resting[:1])} - {()}:
+        dist = ref.bfs(init)
+        for target in {b for b in dist if not any(o < b for o in dist)}:
+            s = planner.shortest(to_bits(init), to_bits(target))
+            assert s is not None and s.exact
+            assert frozenset(s.outcome) <= target
+            assert len(s) == min(d for b, d in dist.items() if b <= target)
