@@ -170,9 +170,13 @@ def _check_zip(path: Path, limit: int) -> None:
         raise MeshError(f"{path}: not a zip archive, although its extension says so")
     try:
         with zipfile.ZipFile(path) as zf:
-            unpacked = sum(info.file_size for info in zf.infolist())
+            members = zf.infolist()
     except (zipfile.BadZipFile, OSError) as exc:
         raise MeshError(f"{path}: corrupt zip archive ({exc})") from None
+    nested = [m.filename for m in members if m.filename.lower().endswith((".zip", ".gz", ".bz2", ".tar", ".3mf"))]
+    if nested:  # their unpacked size is not in this directory: a bomb could hide there
+        raise MeshError(f"{path}: contains nested archives ({', '.join(nested[:3])}), which are not read")
+    unpacked = sum(m.file_size for m in members)
     if unpacked > limit * BYTES_PER_TRIANGLE:
         raise MeshError(f"{path}: unpacks to {unpacked} bytes, too large for the limit of {limit} triangles")
 
@@ -205,8 +209,8 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trime
         raise GeometryError(f"{path}: every triangle is degenerate")
     # Rotate each triangle to start at its smallest index: equal rows are exact copies
     # with the same winding (an opposite-wound copy is a different row and is kept).
-    start = np.argmin(faces, axis=1)
-    rot = faces[np.arange(len(faces))[:, None], (start[:, None] + np.arange(3)) % 3]
+    start = np.argmin(faces, axis=1)[:, None]
+    rot = np.take_along_axis(faces, (start + np.arange(3)) % 3, axis=1)
     nv = np.int64(len(vertices))
     order, first = _lexsort_groups([rot[:, 2], rot[:, 0] * nv + rot[:, 1]])
     keep = order[first]
@@ -293,6 +297,14 @@ def _check_solid(path: Path, vertices: np.ndarray) -> None:
         raise GeometryError(f"{path}: flat part: all vertices lie in one plane (zero volume)")
 
 
+_INSIDE_OUT = "every triangle was wound inwards; read them reversed"
+
+
+def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
+    p = vertices - vertices.mean(axis=0)
+    return float(np.einsum("ij,ij->", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))) / 6.0
+
+
 def _orient(faces: np.ndarray, vertices: np.ndarray):
     """Re-orient a closed mesh whose triangles are not consistently wound outward.
 
@@ -309,12 +321,15 @@ def _orient(faces: np.ndarray, vertices: np.ndarray):
     owner = np.tile(np.arange(n), 3)
     nv = np.int64(len(vertices))
     undirected = directed.min(axis=1) * nv + directed.max(axis=1)
-    _, edge_id, counts = np.unique(undirected, return_inverse=True, return_counts=True)
-    if not np.all(counts == 2):
+    order = np.argsort(undirected)
+    key = undirected[order]
+    closed = len(key) % 2 == 0 and np.array_equal(key[0::2], key[1::2]) and np.all(key[2::2] != key[1:-1:2])
+    if not closed:  # some edge does not join exactly two triangles
         return faces, None
-    order = np.argsort(edge_id, kind="stable")
     a, b = order[0::2], order[1::2]  # the two half-edges of every edge
     agree = directed[a, 0] != directed[b, 0]  # opposite directions: consistent
+    if agree.all():
+        return (faces[:, ::-1], _INSIDE_OUT) if _signed_volume(faces, vertices) < 0 else (faces, None)
     ta, tb = owner[a], owner[b]
     # Node t is (triangle t, as wound), node t + n is (triangle t, flipped).
     src = np.concatenate([ta, ta + n])
@@ -333,13 +348,11 @@ def _orient(faces: np.ndarray, vertices: np.ndarray):
     # wound inwards stays a cavity); then turn everything if the solid is inside out.
     mostly_flipped = np.bincount(piece, flip) * 2 > np.bincount(piece)
     flip ^= mostly_flipped[piece]
-    oriented = np.where(flip[:, None], faces[:, ::-1], faces)
-    tri = (vertices - vertices.mean(axis=0))[oriented]
-    if np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() < 0:
+    if _signed_volume(np.where(flip[:, None], faces[:, ::-1], faces), vertices) < 0:
         flip = ~flip
     if not flip.any():
         return faces, None
     out = np.where(flip[:, None], faces[:, ::-1], faces)
     if flip.all():
-        return out, "every triangle was wound inwards; read them reversed"
+        return out, _INSIDE_OUT
     return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours"
