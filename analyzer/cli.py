@@ -94,7 +94,7 @@ def summary_text(result, catalog_arg: str, limit: int = 8) -> str:
     if result.report_error:
         lines.append(f"  reports FAILED: {result.report_error}")
     elif result.report is not None:
-        lines.append(f"  report: {result.out / 'index.html'}")
+        lines.append(f"  report: {result.out / 'index.html'} (written in {result.report_seconds:.1f} s)")
     lines.append(f"  results: {result.out / 'summary.csv'}")
     return "\n".join(lines) + "\n"
 

@@ -70,6 +70,7 @@ class RunResult:
     comparison: dict | None = None
     report: dict | None = None
     report_error: str | None = None
+    report_seconds: float = 0.0
     flagged: list = field(default_factory=list)
 
 
@@ -395,8 +396,10 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
             result.comparison = compare_runs(previous, out)
             write_atomic(out / "compare.json", json.dumps(result.comparison, indent=1, ensure_ascii=False) + "\n")
         if report is not None:
+            t_report = time.monotonic()
             try:
                 result.report = report(out)
             except Exception as exc:  # the results are written; say what failed in the report
                 result.report_error = f"{type(exc).__name__}: {exc}"
+            result.report_seconds = time.monotonic() - t_report
         return result

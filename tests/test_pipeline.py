@@ -371,3 +371,16 @@ def test_hostile_file_names_stay_inside_the_results_folder(tmp_path):
     docs = [json.loads((out / r["json"]).read_text()) for r in res.rows]
     assert sorted(d["part"] for d in docs) == sorted(f"sub/{n[:-4]}" for n in names)
     assert not (tmp_path / "pwned").exists() and not Path("pwned").exists()
+
+
+def test_cli_run_writes_the_reports(tmp_path, capsys):
+    pytest.importorskip("analyzer.report")
+    root = tmp_path / "cat"
+    root.mkdir()
+    box(2, 1, 0.5).export(root / "brick.stl", file_type="stl")
+    wedge(2, 1, 0.7).export(root / "wedge.stl", file_type="stl")
+    out = tmp_path / "out"
+    assert main(["run", str(root), "--out", str(out), "--jobs", "1", "--pdf", "none"]) == 0
+    assert f"report: {out / 'index.html'}" in capsys.readouterr().out
+    assert (out / "index.html").is_file() and (out / "parts" / "brick.html").is_file()
+    assert main(["report", str(out), "--jobs", "1", "--pdf", "none"]) == 0
