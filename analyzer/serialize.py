@@ -64,7 +64,8 @@ def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
                 "normal": _vec(f.normals[i]),
                 "area": _g(f.areas[i]),
                 "centroid": _vec(f.centroids[i]),
-                "stable": bool(plan.hierarchy.recurrent[0, i]),
+                "stable": bool(t.stable[i]),
+                "resting": bool(plan.hierarchy.recurrent[0, i]),
                 "com_height": _g(t.height[i]),
                 "vertices": [_vec(p) for p in f.polygons[i]],
             }
