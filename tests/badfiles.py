@@ -311,3 +311,52 @@ def gltf_with_escaping_buffer(folder: Path) -> Path:
     path = Path(folder) / "escaping.gltf"
     path.write_text(json.dumps(doc))
     return path
+
+
+def bad_index_ply(folder: Path) -> Path:
+    """A PLY whose second face names vertex 9 of 4 (trimesh reads it without complaint)."""
+    path = Path(folder) / "bad_index.ply"
+    path.write_text("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                    "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 9\n")
+    return path
+
+
+def hollow_box_triangles(flip=()) -> np.ndarray:
+    """A 4 x 3 x 2 box with an off-centre 1 x 1 x 1 cavity wound inwards (a closed
+    two-piece shell); the triangles in ``flip`` are wound the wrong way."""
+    outer = mesh_triangles(trimesh.creation.box(extents=(4, 3, 2)))
+    inner = mesh_triangles(trimesh.creation.box(extents=(1, 1, 1))) * 1.0 + [1.0, 0.5, 0.2]
+    tri = np.concatenate([outer, inner[:, ::-1]])
+    idx = np.asarray(flip, dtype=int)
+    tri[idx] = tri[idx][:, ::-1]
+    return tri
+
+
+# ---------------------------------------------------------------- comparing plans
+
+def face_map(a, b, tol_deg: float = 0.01) -> np.ndarray:
+    """Face ids of plan ``b`` matching each face of plan ``a`` by outward normal (ids
+    are sorted by area then normal, so ties may permute them).  Asserts a bijection."""
+    assert a.faces.n == b.faces.n, (a.faces.n, b.faces.n)
+    dots = a.faces.normals @ b.faces.normals.T
+    m = np.argmax(dots, axis=1)
+    worst = np.degrees(np.arccos(np.clip(dots[np.arange(len(m)), m].min(), -1, 1)))
+    assert worst <= tol_deg, f"no matching face within {tol_deg} deg (worst {worst})"
+    assert len(set(m.tolist())) == len(m), "two faces map to one"
+    return m
+
+
+def assert_same_plan(a, b, angle_atol: float = 1e-9, tol_deg: float = 0.01) -> None:
+    """Plans ``a`` and ``b`` of one part agree up to face relabelling: same faces (by
+    normal), stability, spectrum, recurrent classes, minimal outcomes with their
+    strategies, and orientable faces with theirs."""
+    m = face_map(a, b, tol_deg)
+    relabel = lambda faces: frozenset(int(m[f]) for f in faces)  # noqa: E731
+    assert relabel(np.flatnonzero(a.transitions.stable)) == frozenset(np.flatnonzero(b.transitions.stable).tolist())
+    np.testing.assert_allclose(a.spectrum.levels, b.spectrum.levels, rtol=0, atol=angle_atol)
+    for ka, kb in zip(a.hierarchy.classes, b.hierarchy.classes):
+        assert {relabel(c) for c in ka} == {frozenset(c) for c in kb}
+    assert len(a.hierarchy.classes) == len(b.hierarchy.classes)
+    assert {(relabel(s.outcome), s.actions) for s in a.outcomes} == {(frozenset(s.outcome), s.actions) for s in b.outcomes}
+    assert {(int(m[f]), s.actions) for f, s in a.orientable} == {(f, s.actions) for f, s in b.orientable}
