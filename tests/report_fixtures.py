@@ -122,3 +122,145 @@ def build_results(out: Path, parts: list | None = None, with_error: bool = True)
            "parts": manifest}
     write(out / "run.json", json.dumps(run, indent=1) + "\n")
     return out
+
+
+class Chromium:
+    """A headless Chromium driven over the DevTools protocol on --remote-debugging-pipe
+    (NUL-separated JSON on file descriptors 3 and 4: no websocket, no port, no downloads).
+
+    Collects console errors, uncaught exceptions, error log entries and every request
+    that is not file: or data: (the report must not touch the network)."""
+
+    FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--remote-debugging-pipe"]
+
+    def __init__(self, exe: str, profile: Path, timeout: float = 60.0):
+        import os
+        import subprocess
+
+        self.timeout = timeout
+        import fcntl
+
+        def high(fd: int) -> int:  # keep the browser's ends away from fds 3 and 4 themselves
+            new = fcntl.fcntl(fd, fcntl.F_DUPFD, 10)
+            os.close(fd)
+            return new
+
+        cmd_r, self._cmd_w = map(high, os.pipe())
+        self._resp_r, resp_w = map(high, os.pipe())
+
+        # Chromium reads commands on fd 3 and writes replies on fd 4: a shell moves the
+        # pipe ends there (bash: dash rejects fds above 9) and execs the browser.
+        self.proc = subprocess.Popen(["bash", "-c", f'exec "$0" "$@" 3<&{cmd_r} 4>&{resp_w}', exe, *self.FLAGS,
+                                      f"--user-data-dir={profile}", "about:blank"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, pass_fds=(cmd_r, resp_w))
+        os.close(cmd_r)
+        os.close(resp_w)
+        self._buf = b""
+        self._id = 0
+        self.events = []
+        target = self.send("Target.createTarget", url="about:blank")["targetId"]
+        self.session = self.send("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        for domain in ("Page", "Runtime", "Log", "Network"):
+            self.send(f"{domain}.enable", session=True)
+
+    def _read_message(self, deadline: float) -> dict:
+        import os
+        import select
+        import time
+
+        while b"\0" not in self._buf:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([self._resp_r], [], [], left)[0]:
+                raise TimeoutError("Chromium did not answer in time")
+            chunk = os.read(self._resp_r, 1 << 16)
+            if not chunk:
+                raise RuntimeError("Chromium closed the DevTools pipe")
+            self._buf += chunk
+        msg, self._buf = self._buf.split(b"\0", 1)
+        return json.loads(msg)
+
+    def send(self, method: str, session: bool = False, **params) -> dict:
+        import os
+        import time
+
+        self._id += 1
+        msg = {"id": self._id, "method": method, "params": params}
+        if session:
+            msg["sessionId"] = self.session
+        os.write(self._cmd_w, json.dumps(msg).encode() + b"\0")
+        deadline = time.monotonic() + self.timeout
+        while True:
+            reply = self._read_message(deadline)
+            if reply.get("id") == self._id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply.get("result", {})
+            if "method" in reply:
+                self.events.append(reply)
+
+    def wait_event(self, method: str) -> dict:
+        import time
+
+        deadline = time.monotonic() + self.timeout
+        for i, ev in enumerate(self.events):
+            if ev["method"] == method:
+                return self.events.pop(i)
+        while True:
+            ev = self._read_message(deadline)
+            if ev.get("method") == method:
+                return ev
+            if "method" in ev:
+                self.events.append(ev)
+
+    def open(self, url: str) -> None:
+        self.events.clear()
+        self.send("Page.navigate", session=True, url=url)
+        self.wait_event("Page.loadEventFired")
+
+    def eval(self, expression: str):
+        res = self.send("Runtime.evaluate", session=True, expression=expression, returnByValue=True,
+                        awaitPromise=True)
+        if "exceptionDetails" in res:
+            raise RuntimeError(f"{expression}: {res['exceptionDetails']}")
+        return res["result"].get("value")
+
+    def click(self, selector: str) -> None:
+        """A real mouse click (pressed + released) at the centre of the element."""
+        x, y = self.eval(f"(function(){{var e=document.querySelector({json.dumps(selector)});"
+                         "e.scrollIntoView({block:'center'});var r=e.getBoundingClientRect();"
+                         "return [r.left + r.width / 2, r.top + r.height / 2];})()")
+        for kind in ("mousePressed", "mouseReleased"):
+            self.send("Input.dispatchMouseEvent", session=True, type=kind, x=x, y=y, button="left", clickCount=1)
+
+    def problems(self) -> list:
+        """Console errors, exceptions, error log entries and network requests seen so far."""
+        out = []
+        for ev in self.events:
+            m, p = ev["method"], ev.get("params", {})
+            if m == "Runtime.exceptionThrown":
+                out.append(f"exception: {p['exceptionDetails'].get('text')} {p['exceptionDetails'].get('exception', {}).get('description', '')}")
+            elif m == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):
+                out.append(f"console.{p['type']}: {[a.get('value', a.get('description')) for a in p.get('args', [])]}")
+            elif m == "Log.entryAdded" and p["entry"].get("level") == "error":
+                out.append(f"log: {p['entry'].get('text')} {p['entry'].get('url', '')}")
+            elif m == "Network.requestWillBeSent" and not p["request"]["url"].startswith(("file:", "data:")):
+                out.append(f"network: {p['request']['url']}")
+        return out
+
+    def close(self) -> None:
+        import os
+        import subprocess
+
+        try:
+            self.send("Browser.close")
+        except (RuntimeError, TimeoutError, OSError):
+            pass
+        try:
+            self.proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        os.close(self._cmd_w)
+        os.close(self._resp_r)

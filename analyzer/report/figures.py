@@ -101,7 +101,7 @@ def draw_part(ax, view: PartView, elev: float, azim: float, title: str, rest_on:
         pts = np.array([v for f in view.faces for v in f["vertices"]]) @ rot.T
         ground = float(pts[:, 2].min())
         (x0, y0), (x1, y1) = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
-        m = 0.35 * max(x1 - x0, y1 - y0)
+        m = 0.15 * max(x1 - x0, y1 - y0)
         corners = np.array([[x0 - m, y0 - m, ground], [x1 + m, y0 - m, ground], [x1 + m, y1 + m, ground],
                             [x0 - m, y1 + m, ground]])
         table = np.c_[corners @ right, corners @ up]

@@ -171,7 +171,8 @@ def choose_best(doc: dict) -> tuple[dict | None, str]:
     return None, "no strategy"
 
 
-def _adjacency(n: int, src: np.ndarray, dst: np.ndarray, action: np.ndarray) -> list:
+def adjacency(n: int, src: np.ndarray, dst: np.ndarray, action: np.ndarray) -> list:
+    """Per face, its transitions as (action that first allows it, destination face)."""
     adj = [[] for _ in range(n)]
     for a, b, k in zip(src.tolist(), dst.tolist(), action.tolist()):
         adj[a].append((k, b))
@@ -229,7 +230,7 @@ def part_view(doc: dict, row: Row) -> PartView:
     best, reason = choose_best(doc)
     steps, final = (), ()
     if best is not None:
-        adj = _adjacency(n, src, dst, act)
+        adj = adjacency(n, src, dst, act)
         belief = tuple(doc["initial"])
         out = []
         for i, k in enumerate(best["strategy"]):

@@ -1,0 +1,273 @@
+"""Reports rendered from a hand-built results folder (tests/report_fixtures.py): the
+HTML parses, links and images resolve, catalog text is escaped, the PDF has the pages
+it should and renders, and a real headless Chromium loads the pages without errors and
+sorts the table."""
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import html5lib
+import pytest
+from pypdf import PdfReader
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from report_fixtures import ERROR_PART, XSS, Chromium, build_results  # noqa: E402
+
+from analyzer.report import render_reports  # noqa: E402
+from analyzer.report.model import adjacency, load_run, part_view, wobble  # noqa: E402
+
+NS = "{http://www.w3.org/1999/xhtml}"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    out = build_results(tmp_path_factory.mktemp("results"))
+    render_reports(out, jobs=1, pdf="all")
+    return out
+
+
+def summary_rows(out: Path) -> list:
+    with open(out / "summary.csv", newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def pages(out: Path) -> list:
+    return [out / "index.html"] + sorted((out / "parts").glob("*.html"))
+
+
+def parse(path: Path):
+    """Parse strictly: html5lib raises on any parse error."""
+    return html5lib.HTMLParser(strict=True).parse(path.read_bytes())
+
+
+def test_every_page_parses_as_html(results):
+    for page in pages(results):
+        parse(page)
+
+
+def test_every_part_has_a_page_next_to_its_json(results):
+    for row in summary_rows(results):
+        page = (results / row["json"]).with_suffix(".html")
+        assert page.is_file(), row["part"]
+        text = "".join(parse(page).itertext())
+        assert row["part"] in text
+        if row["status"] == "error":
+            assert row["error"] in text
+
+
+def test_every_link_and_image_resolves_on_disk_and_nothing_is_remote(results):
+    checked = 0
+    for page in pages(results):
+        doc = parse(page)
+        for el in doc.iter():
+            ref = el.get("href") if el.tag in (NS + "a", NS + "link") else el.get("src") if el.tag in (NS + "img", NS + "script") else None
+            if el.tag == NS + "script":
+                assert ref is None, f"{page.name}: external script {ref}"
+                continue
+            if ref is None or ref.startswith("data:"):
+                continue
+            url = urlsplit(ref)
+            assert not url.scheme and not url.netloc, f"{page.name}: remote reference {ref}"
+            target = (page.parent / unquote(url.path)).resolve()
+            assert target.is_file(), f"{page.name}: {ref} does not resolve"
+            checked += 1
+    n_ok = sum(r["status"] == "ok" for r in summary_rows(results))
+    assert checked >= 3 * n_ok  # each ok part page has at least its three figures
+
+
+def test_catalog_text_is_escaped(results):
+    index = (results / "index.html").read_text(encoding="utf-8")
+    assert XSS not in index
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in index
+    for page in pages(results):
+        doc = parse(page)
+        scripts = [el for el in doc.iter(NS + "script")]
+        assert all("alert(1)" not in (s.text or "") for s in scripts), page.name
+    row = next(r for r in summary_rows(results) if r["part"] == XSS)
+    part_page = (results / row["json"]).with_suffix(".html")
+    doc = parse(part_page)
+    assert doc.find(f".//{NS}h1").text == XSS  # shown as text, intact
+
+
+def test_index_lists_flagged_and_failed_parts_first(results):
+    rows = summary_rows(results)
+    flagged = {r["part"] for r in rows if r["flags"] or r["status"] != "ok"}
+    doc = parse(results / "index.html")
+    listed = ["".join(tr.find(f"{NS}td").itertext()) for tr in doc.find(f".//{NS}table[@id='parts']/{NS}tbody")]
+    assert sorted(listed) == sorted(r["part"] for r in rows)
+    marks = [p in flagged for p in listed]
+    assert marks == sorted(marks, reverse=True)
+    assert 0 < sum(marks) < len(marks)
+
+
+def test_operator_table_shows_the_json_strategy(results):
+    row = next(r for r in summary_rows(results) if r["part"] == "demo/split_coin")
+    doc_json = json.loads((results / row["json"]).read_text(encoding="utf-8"))
+    strategy = doc_json["orientable_faces"][0]
+    page = parse((results / row["json"]).with_suffix(".html"))
+    body = page.find(f".//{NS}table[@id='operator']/{NS}tbody")
+    cells = [["".join(td.itertext()) for td in tr] for tr in body]
+    assert [c[1] for c in cells[1:]] == [f"{t:.2f}" for t in strategy["tilts_deg"]]
+    assert cells[-1][4] == "{" + ", ".join(map(str, [strategy["face"]])) + "}"
+
+
+def test_replaying_each_outcome_from_the_json_gives_the_planner_outcome(results):
+    """The report's own forward projection (expected faces after each step) must agree
+    with the planner's outcomes: a check on the view model, from the documents alone."""
+    run = load_run(results)
+    for row in run.rows:
+        doc = json.loads((results / row.json).read_text(encoding="utf-8"))
+        if doc["status"] != "ok":
+            continue
+        view = part_view(doc, row)
+        adj = adjacency(view.n, *view.edges)
+        for o in doc["outcomes"]:
+            belief = tuple(doc["initial"])
+            for k in o["strategy"]:
+                belief = wobble(adj, view.recurrent, view.stable, belief, k)
+            assert list(belief) == o["faces"], (row.part, o)
+
+
+def _expected_pages(rows) -> int:
+    return 1 + sum(2 if r["status"] == "ok" else 1 for r in rows)
+
+
+def test_pdf_has_a_summary_page_then_two_pages_per_part_and_one_per_failure(results):
+    reader = PdfReader(results / "report.pdf")
+    assert len(reader.pages) == _expected_pages(summary_rows(results))
+    first = reader.pages[0].extract_text()
+    assert "design review" in first.lower()
+    assert ERROR_PART in first
+
+
+def test_pdf_flagged_only_and_none(tmp_path):
+    out = build_results(tmp_path / "r")
+    written = render_reports(out, jobs=1, pdf="flagged")
+    rows = summary_rows(out)
+    flagged = [r for r in rows if r["flags"] or r["status"] != "ok"]
+    assert len(flagged) < len(rows)
+    assert len(PdfReader(written["pdf"]).pages) == _expected_pages(flagged)
+    (out / "report.pdf").unlink()
+    written = render_reports(out, jobs=1, pdf="none")
+    assert written["pdf"] is None and not (out / "report.pdf").exists()
+    assert "report.pdf" not in (out / "index.html").read_text(encoding="utf-8")
+    with pytest.raises(ValueError):
+        render_reports(out, pdf="some")
+
+
+def test_pdftoppm_renders_every_page(results, tmp_path):
+    exe = shutil.which("pdftoppm")
+    if exe is None:
+        pytest.skip("pdftoppm (poppler-utils) is not installed")
+    subprocess.run([exe, "-r", "20", "-png", str(results / "report.pdf"), str(tmp_path / "p")], check=True, timeout=300)
+    from PIL import Image
+
+    images = sorted(tmp_path.glob("p-*.png"))
+    assert len(images) == len(PdfReader(results / "report.pdf").pages)
+    for img in images:
+        lo, hi = Image.open(img).convert("L").getextrema()
+        assert lo < 128 < hi, f"{img.name} looks blank"
+
+
+def test_same_report_with_two_workers_and_when_rerendered(results, tmp_path):
+    """Re-rendering from the files alone (as 'analyzer report' does), in parallel, gives
+    byte-identical pages and images."""
+    copy = tmp_path / "copy"
+    shutil.copytree(results, copy, ignore=shutil.ignore_patterns("*.html", "*.png", "*.pdf"))
+    render_reports(copy, jobs=2, pdf="none")
+    produced = sorted(p.relative_to(results) for p in results.rglob("*") if p.suffix in (".html", ".png"))
+    again = sorted(p.relative_to(copy) for p in copy.rglob("*") if p.suffix in (".html", ".png"))
+    assert produced == again
+    for rel in produced:
+        if rel.name == "index.html":  # links the PDF only when one was written
+            continue
+        assert (results / rel).read_bytes() == (copy / rel).read_bytes(), rel
+
+
+def test_figures_are_greyscale_images(results):
+    """Black-and-white readability starts with not using colour at all."""
+    from PIL import Image
+
+    for png in (results / "parts").glob("*.png"):
+        assert Image.open(png).mode == "L", png.name
+
+
+@pytest.fixture(scope="module")
+def chromium(tmp_path_factory):
+    exe = shutil.which("chromium")
+    if exe is None:
+        pytest.skip("chromium is not installed (Debian package 'chromium')")
+    browser = Chromium(exe, tmp_path_factory.mktemp("chromium-profile"))
+    yield browser
+    browser.close()
+
+
+def test_chromium_catches_a_broken_page(chromium, tmp_path):
+    """The browser check can fail: a missing image and a script error are reported."""
+    bad = tmp_path / "bad.html"
+    bad.write_text("<!DOCTYPE html><title>x</title><img src='missing.png'><script>undefinedCall();</script>")
+    chromium.open(bad.as_uri())
+    problems = chromium.problems()
+    assert any("exception" in p for p in problems)
+    assert any("missing.png" in p or "ERR_FILE_NOT_FOUND" in p for p in problems)
+
+
+def test_chromium_loads_the_index_and_sorts_the_table(results, chromium):
+    chromium.open((results / "index.html").as_uri())
+    # The fourth column holds the number of faces (empty for failed parts).
+    column = "Array.from(document.querySelectorAll('#parts tbody tr')).map(r => r.cells[3].getAttribute('data-v'))"
+    before = chromium.eval(column)
+    chromium.click("#parts th[data-col=n_faces]")
+    up = chromium.eval(column)
+    numbers = [float(v) for v in up if v]
+    assert up != before and numbers == sorted(numbers)
+    assert up[len(numbers):] == [""] * (len(up) - len(numbers))  # failed parts (no value) last
+    chromium.click("#parts th[data-col=n_faces]")
+    down = [float(v) for v in chromium.eval(column) if v]
+    assert down == sorted(numbers, reverse=True)
+    assert chromium.eval("document.querySelector('#parts th[data-col=n_faces]').getAttribute('aria-sort')") == "descending"
+    assert chromium.problems() == []
+
+
+def test_chromium_filters_the_table(results, chromium):
+    chromium.open((results / "index.html").as_uri())
+    chromium.click("#filter-flagged")
+    shown = chromium.eval("Array.from(document.querySelectorAll('#parts tbody tr')).filter(r => !r.hidden).length")
+    rows = summary_rows(results)
+    assert shown == sum(bool(r["flags"]) or r["status"] != "ok" for r in rows)
+    assert chromium.problems() == []
+
+
+def test_chromium_loads_part_pages_with_all_images(results, chromium):
+    rows = summary_rows(results)
+    for part in ("demo/coin", XSS, ERROR_PART):
+        row = next(r for r in rows if r["part"] == part)
+        chromium.open((results / row["json"]).with_suffix(".html").as_uri())
+        images = chromium.eval("Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)")
+        assert all(images) and (len(images) >= 3 or row["status"] == "error")
+        assert chromium.eval("document.querySelector('h1').textContent") == part
+        assert chromium.problems() == [], part
+
+
+def test_report_of_a_real_catalog_run(tmp_path):
+    """End to end with the catalog pipeline: 'analyzer run --no-report', then the report."""
+    demo = Path(__file__).resolve().parent.parent / "catalogs" / "demo"
+    if not (demo / "catalog.toml").is_file():
+        pytest.skip("the demo catalog is not present")
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "analyzer.cli", "run", str(demo), "--out", str(out), "--no-report",
+                           "--jobs", "1"], capture_output=True, text=True, timeout=600)
+    assert (out / "summary.csv").is_file(), proc.stderr
+    written = render_reports(out, jobs=1, pdf="flagged")
+    rows = summary_rows(out)
+    assert len(written["parts"]) == len(rows)
+    for page in pages(out):
+        parse(page)
+    flagged = [r for r in rows if r["flags"] or r["status"] != "ok"]
+    assert len(PdfReader(written["pdf"]).pages) == _expected_pages(flagged)
