@@ -47,6 +47,7 @@ def _strategy(plan: PartPlan, s: Strategy) -> dict:
 def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
     """The JSON contract of ``analyzer plan --json`` and of ``parts/<part>.json``."""
     f, t, sp = plan.faces, plan.transitions, plan.spectrum
+    orientable = {face for face, _ in plan.orientable}
     doc = {
         "schema_version": SCHEMA_VERSION,
         "analyzer_version": __version__,
@@ -66,6 +67,7 @@ def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
                 "centroid": _vec(f.centroids[i]),
                 "stable": bool(t.stable[i]),
                 "resting": bool(plan.hierarchy.recurrent[0, i]),
+                "orientable": i in orientable,
                 "com_height": _g(t.height[i]),
                 "vertices": [_vec(p) for p in f.polygons[i]],
             }

@@ -138,24 +138,27 @@ class Planner:
             return None
         best_len = len(best)
         exact = True
-        frontier = [((), 0, initial)]
-        kept: dict[int, list[int]] = {}
+        frontier = [((), 0, initial, np.pi / 2)]
+        kept: dict[int, list[tuple]] = {}
         results = []
         for rise_len in range(1, best_len + 1):
             nxt = []
-            for path, level, belief in frontier:
+            for path, level, belief, window in frontier:
                 for c in range(level + 1, self.m + 1):
                     budget[0] -= 1
                     if budget[0] < 0:
                         exact = False
                         break
                     b = self.wobble(belief, c)
-                    if any(k & ~b == 0 for k in kept.get(c, ())):
-                        continue  # a shorter or equal rise reached a subset here
-                    kept.setdefault(c, []).append(b)
-                    nxt.append((path + (c,), c, b))
-            for path, level, belief in nxt:
-                room = best_len - len(path) - (0 if belief & ~target == 0 else 1)
+                    w = min(window, float(self.width[c]))
+                    # Pruned if another rise reached a subset here, no longer and no narrower:
+                    # every completion of this one is matched by a completion of that one.
+                    if any(k & ~b == 0 and kw >= w for k, kw in kept.get(c, ())):
+                        continue
+                    kept.setdefault(c, []).append((b, w))
+                    nxt.append((path + (c,), c, b, w))
+            for path, level, belief, _ in nxt:
+                room = best_len - len(path)
                 if room < 0:
                     continue
                 universe = belief & ~target
@@ -170,12 +173,11 @@ class Planner:
                     results.append(path + tuple(sorted(levels, reverse=True)))
             if results:
                 shortest = min(len(r) for r in results)
-                if shortest <= best_len:
-                    pick = max((r for r in results if len(r) == shortest),
-                               key=lambda r: (min(self.width[list(r)]), tuple(-a for a in r)))
-                    best, best_len = pick, shortest
-                    if shortest <= rise_len:
-                        break
+                pick = max((r for r in results if len(r) == shortest),
+                           key=lambda r: (min(self.width[list(r)]), tuple(-a for a in r)))
+                best, best_len = pick, shortest
+                if shortest <= rise_len:
+                    break
             frontier = nxt
             if not frontier or budget[0] < 0:
                 break
