@@ -78,6 +78,8 @@ def load_mesh(path, max_triangles: int | None = None) -> trimesh.Trimesh:
     limit = default_max_triangles() if max_triangles is None else int(max_triangles)
     try:
         st = os.stat(path)
+    except FileNotFoundError:
+        raise MeshError(f"{path}: no such file") from None
     except OSError as exc:
         raise MeshError(f"{path}: cannot be opened ({exc.strerror or exc})") from None
     if not stat.S_ISREG(st.st_mode):
