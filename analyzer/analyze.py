@@ -139,10 +139,17 @@ def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initi
     else:
         points = np.asarray(mesh_or_path, dtype=np.float64)
         mesh = None
-    faces = hull_faces(points, params.coplanar_tol_deg, params.merge_tol)
+    try:
+        faces = hull_faces(points, params.coplanar_tol_deg, params.merge_tol)
+    except GeometryError as exc:
+        if isinstance(mesh_or_path, (str, Path)):
+            raise GeometryError(f"{mesh_or_path}: {exc}") from None
+        raise
     if mesh is None and com is None:
         mesh = trimesh.Trimesh(points, process=False).convex_hull
     c, com_source, warnings = center_of_mass(mesh, faces, com)
+    # The loader's repairs (dropped degenerate triangles, re-wound faces) are worth saying.
+    warnings = list(mesh.metadata.get("warnings", [])) + warnings if mesh is not None else warnings
     if not np.all(np.isfinite(c)):
         raise GeometryError("the centre of mass is not finite")
     trans = transition_angles(faces, c, params.model, params.stable_tol)

@@ -79,15 +79,17 @@ def transition_angles(faces: Faces, com: np.ndarray, model: str = "physical", st
     np.logical_and.at(stable, src, s_line >= -tol)
 
     if model == "paper":
-        angle = np.arctan2(np.maximum(s_line, 0.0), height[src])
-        angle[~stable[src]] = -np.inf
+        s = s_line
     else:
         seg = b - a
         length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-300)
         t = np.clip(np.einsum("ij,ij->i", foot - a, seg) / length2, 0.0, 1.0)
-        nearest = a + t[:, None] * seg
-        s_seg = np.linalg.norm(foot - nearest, axis=1)
-        angle = np.arctan2(s_seg, height[src])
+        s = np.linalg.norm(foot - (a + t[:, None] * seg), axis=1)
+    # A foot within the tolerance of the edge is on it: critical, angle exactly 0.
+    angle = np.arctan2(np.where(s <= tol, 0.0, s), height[src])
+    if model == "paper":
+        angle[~stable[src]] = -np.inf
+    else:
         angle[s_line < -tol] = -np.inf
 
     order = np.lexsort((dst, src))

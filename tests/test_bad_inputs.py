@@ -206,16 +206,12 @@ def test_degenerate_needle_is_refused(tmp_path, width):
         analyze_part(path)
 
 
-@pytest.mark.xfail(strict=True, reason="hull_faces' GeometryError does not name the file: analyze_part "
-                                       "should prefix the path (see the report)")
 def test_hull_level_refusal_names_the_file(tmp_path):
     path = bf.needle(tmp_path, 1e-6)
     with pytest.raises(GeometryError, match=f"^{path}: "):
         analyze_part(path)
 
 
-@pytest.mark.xfail(strict=True, reason="analyze_part does not copy the loader's repair notes "
-                                       "(mesh.metadata['warnings']) into the plan's warnings")
 def test_repairs_are_stated_in_the_plan(tmp_path):
     plan = analyze_part(bf.duplicated_and_degenerate(tmp_path))
     assert "dropped 3 duplicated triangles" in plan.warnings

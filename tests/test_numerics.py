@@ -106,12 +106,7 @@ def test_com_exactly_on_a_face_boundary_is_stable_and_critical(model):
     assert plan.spectrum.window_lo[0] == plan.spectrum.window_hi[0] == 0.0
 
 
-@pytest.mark.parametrize("model", [
-    "paper",
-    pytest.param("physical", marks=pytest.mark.xfail(strict=True, reason=(
-        "angles.py documents angle 0 for a foot within stable_tol outside the edge; the physical "
-        "model returns atan(distance to the segment / height), about 3e-9 rad here"))),
-])
+@pytest.mark.parametrize("model", ["paper", "physical"])
 def test_com_just_outside_within_stable_tol_counts_as_on_the_boundary(model):
     plan, bottom, angle, action = boundary_case(model, -0.5)
     assert plan.transitions.stable[bottom]
