@@ -64,7 +64,7 @@ max_wobbles = 3
 id = "coin"
 file = "coin.stl"
 com = [0.0, 0.0, -0.05]
-notes = "The paper's polyhedral coin: centre of mass 0.05 below the middle, so the top face can be forced."
+notes = "The paper's polyhedral coin: centre of mass 0.05 below the middle, so the bottom face (normal -z) can be forced."
 
 [[part]]
 id = "coin_centred"
@@ -85,7 +85,7 @@ file = "prisms/hexagonal.stl"
 id = "prisms/hexagonal_weighted"
 file = "prisms/hexagonal.stl"
 com = [0.0, 0.0, -0.25]
-notes = "The hexagonal prism with a heavy bottom: the override makes the top face orientable."
+notes = "The hexagonal prism with a heavy bottom: the override makes its bottom face (normal -z) orientable."
 
 [[part]]
 id = "wedges/wedge"
