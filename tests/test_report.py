@@ -177,16 +177,15 @@ def test_pdftoppm_renders_every_page(results, tmp_path):
 
 def test_same_report_with_two_workers_and_when_rerendered(results, tmp_path):
     """Re-rendering from the files alone (as 'analyzer report' does), in parallel, gives
-    byte-identical pages and images."""
+    byte-identical pages, images and booklet."""
     copy = tmp_path / "copy"
     shutil.copytree(results, copy, ignore=shutil.ignore_patterns("*.html", "*.png", "*.pdf"))
-    render_reports(copy, jobs=2, pdf="none")
-    produced = sorted(p.relative_to(results) for p in results.rglob("*") if p.suffix in (".html", ".png"))
-    again = sorted(p.relative_to(copy) for p in copy.rglob("*") if p.suffix in (".html", ".png"))
-    assert produced == again
+    render_reports(copy, jobs=2, pdf="all")
+    kinds = (".html", ".png", ".pdf")
+    produced = sorted(p.relative_to(results) for p in results.rglob("*") if p.suffix in kinds)
+    again = sorted(p.relative_to(copy) for p in copy.rglob("*") if p.suffix in kinds)
+    assert produced == again and len(produced) > 10
     for rel in produced:
-        if rel.name == "index.html":  # links the PDF only when one was written
-            continue
         assert (results / rel).read_bytes() == (copy / rel).read_bytes(), rel
 
 

@@ -133,8 +133,9 @@ def render_views(axes, view: PartView) -> None:
         ax = axes[len(VIEWS)]
         if view.final:
             also = f" (final set {faces_label(view.final)})" if len(view.final) > 1 else ""
+            # Few labels in this small view: text is most of a figure's drawing time.
             draw_part(ax, view, 22.0, -60.0, f"resting on face {view.final[0]} on the table{also}",
-                      rest_on=view.final[0])
+                      rest_on=view.final[0], max_labels=8)
         else:
             ax.set_title("no strategy: no final face")
 

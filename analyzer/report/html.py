@@ -57,11 +57,13 @@ def render_index(run: RunView, pdf: str | None) -> str:
     columns = ([{"key": "part", "label": "part", "help": "part id", "num": False},
                 {"key": "status", "label": "status", "help": "ok or error", "num": False},
                 {"key": "flags", "label": "flags", "help": "checks the part fails", "num": False}]
-               + [{"key": k, "label": lab, "help": h, "num": True} for k, lab, h, _ in NUMERIC]
-               + [{"key": "error", "label": "error", "help": "why the analysis failed", "num": False}])
+               + [{"key": k, "label": lab, "help": h, "num": True} for k, lab, h, _ in NUMERIC])
+    errors = run.totals["error"] > 0  # the error column only when some part failed
+    if errors:
+        columns.append({"key": "error", "label": "error", "help": "why the analysis failed", "num": False})
     return ENV.get_template("index.html").render(
         version=__version__, run=_RunAttrs(run.run), rows=run.rows, totals=run.totals, flag_counts=run.flag_counts,
-        columns=columns, numeric=[(k, fmt) for k, _, _, fmt in NUMERIC], pdf=pdf)
+        columns=columns, numeric=[(k, fmt) for k, _, _, fmt in NUMERIC], pdf=pdf, errors=errors)
 
 
 class _RunAttrs(dict):
