@@ -104,15 +104,16 @@ class ClassHierarchy:
 def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m: int) -> np.ndarray:
     """For every edge src[e] -> dst[e] entering at action ``level[e]`` (0..m), the first
     action k at which its two faces lie in one strongly connected component of G_k, or
-    m + 1 if they never do.
+    m + 1 if they never do (possibly below ``level[e]``: other edges may join them first).
 
-    Every edge carries an interval [lo, hi] known to hold its answer and the endpoints'
-    representatives in the components at level lo - 1 (which are contracted).  One round
-    halves every interval: the edges of all intervals, restricted to those present at
-    the interval's midpoint, form disjoint graphs (vertices keyed by interval), and one
-    SCC pass decides for each edge whether its faces are joined by the midpoint.  An
-    edge whose endpoints are not joined by the midpoint is irrelevant to every
-    component there, which is what keeps each round's graph at most e edges.
+    Every edge carries an interval [lo, hi] known to hold its answer and its endpoints'
+    representatives in the components of G_{lo-1}, which are contracted.  One round
+    halves every interval: the edges of all intervals present at their interval's
+    midpoint form disjoint graphs (vertices keyed by interval), and one SCC pass decides
+    for every edge whether its faces are joined by the midpoint.  An edge whose faces are
+    not joined by level r is on no cycle of G_r, so leaving it out of the intervals below
+    r changes no component there; this keeps each round's graph at most e edges and each
+    edge in O(log m) rounds.
     """
     src = np.asarray(src, dtype=np.int64)
     e = len(src)
@@ -125,30 +126,29 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
     while active.size:
         l = lo[active]
         mid = (l + hi[active]) // 2
+        ka = l * n + rep_u[active]
+        kb = l * n + rep_v[active]
         present = level[active] <= mid
-        pa = active[present]
-        ka = l[present] * n + rep_u[pa]
-        kb = l[present] * n + rep_v[pa]
-        keys, inv = np.unique(np.concatenate([ka, kb]), return_inverse=True)
-        ia, ib = inv[: len(pa)], inv[len(pa):]
+        keys, inv = np.unique(np.concatenate([ka[present], kb[present]]), return_inverse=True)
+        n_present = int(present.sum())
         nv = len(keys)
-        graph = csr_matrix((np.ones(len(pa), dtype=np.int8), (ia, ib)), shape=(nv, nv))
+        graph = csr_matrix((np.ones(n_present, dtype=np.int8), (inv[:n_present], inv[n_present:])),
+                           shape=(nv, nv))
         n_comp, label = connected_components(graph, directed=True, connection="strong")
-        joined = np.zeros(len(active), dtype=bool)
-        joined[present] = label[ia] == label[ib]
-        left, right = active[joined], active[~joined]
-        hi[left] = mid[joined]
-        lo[right] = mid[~joined] + 1
-        # The right half contracts the components at the midpoint: name each by its
-        # smallest representative.
+        # The components at the midpoint, named by their smallest representative; a
+        # vertex of no present edge is a component of its own.
         comp_rep = np.full(n_comp, n, dtype=np.int64)
         np.minimum.at(comp_rep, label, keys % n)
-        lr = l[~joined]
-        for rep in (rep_u, rep_v) if nv else ():
-            key = lr * n + rep[right]
-            pos = np.minimum(np.searchsorted(keys, key), nv - 1)
-            hit = keys[pos] == key
-            rep[right[hit]] = comp_rep[label[pos[hit]]]
+        new_u, new_v = rep_u[active], rep_v[active]
+        for key, new in ((ka, new_u), (kb, new_v)):
+            pos = np.minimum(np.searchsorted(keys, key), max(nv - 1, 0))
+            hit = keys[pos] == key if nv else np.zeros(len(key), dtype=bool)
+            new[hit] = comp_rep[label[pos[hit]]]
+        joined = new_u == new_v
+        hi[active[joined]] = mid[joined]
+        right = active[~joined]
+        lo[right] = mid[~joined] + 1
+        rep_u[right], rep_v[right] = new_u[~joined], new_v[~joined]
         active = active[lo[active] < hi[active]]
     return lo
 

@@ -12,6 +12,8 @@ import numpy as np
 
 def to_bits(faces) -> int:
     """Bitset of an iterable of face ids, or of a boolean mask."""
+    if not isinstance(faces, (np.ndarray, list, tuple)):
+        faces = list(faces)
     arr = np.asarray(faces)
     if arr.dtype == bool:
         return int.from_bytes(np.packbits(arr, bitorder="little").tobytes(), "little")
