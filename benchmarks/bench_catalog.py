@@ -1,0 +1,180 @@
+"""Catalog throughput (issue 5, item 3): ``analyzer run`` end to end with the HTML and PDF
+reports on a generated catalog, on 1 and 2 workers, cold and warm cache, peak memory.
+
+    python benchmarks/bench_catalog.py [--parts 1000] [--repeat 2] [--jobs 1,2] [--catalog DIR]
+
+Generates the catalog with scripts/make_bench_catalog.py into a temporary folder (or uses
+``--catalog``), then, ``--repeat`` times, for each worker count in turn (interleaved, so a
+shared machine's load falls on both alike): a cold run into a fresh results folder and a
+warm re-run into the same folder.  Each run is the real CLI in a subprocess; its process
+tree (the CLI, joblib's workers, the forked per-part children) is polled every 0.1 s for
+the sum of RSS (an upper bound: forked children share pages) and of PSS (shared pages
+split between their users: the honest figure).  The split into analysis and reports comes
+from the run itself: run.json's ``seconds`` (everything up to the manifest) and the
+summary's "report ... (written in X s)".  Prints the median, min and max of every figure
+next to its target; nothing is asserted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import psutil
+
+ROOT = Path(__file__).resolve().parent.parent
+GIB = 1 << 30
+TARGETS = {"cold": 300.0, "warm": 10.0, "speedup": 1.8, "memory": 1.0}  # s (1,000 parts), s, x, GiB
+
+
+class TreeMemory(threading.Thread):
+    """Peak summed RSS and PSS of a process and all its descendants, polled."""
+
+    def __init__(self, pid: int, interval: float = 0.1):
+        super().__init__(daemon=True)
+        self.root, self.interval = psutil.Process(pid), interval
+        self.rss = self.pss = 0
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        while not self.stop.is_set():
+            rss = pss = 0
+            try:
+                procs = [self.root] + self.root.children(recursive=True)
+            except psutil.Error:
+                break
+            for p in procs:
+                try:
+                    m = p.memory_full_info()
+                except psutil.Error:  # a per-part child that just ended
+                    continue
+                rss += m.rss
+                pss += m.pss
+            self.rss, self.pss = max(self.rss, rss), max(self.pss, pss)
+            self.stop.wait(self.interval)
+
+
+def run_once(catalog: Path, out: Path, jobs: int) -> dict:
+    """One ``analyzer run`` with HTML + PDF reports; its times, CPU and peak memory."""
+    cmd = [sys.executable, "-m", "analyzer.cli", "run", str(catalog), "--out", str(out), "--jobs", str(jobs),
+           "--pdf", "all"]
+    before = os.times()
+    load = os.getloadavg()[0]
+    t = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    mem = TreeMemory(proc.pid)
+    mem.start()
+    stdout, _ = proc.communicate()
+    wall = time.perf_counter() - t
+    mem.stop.set()
+    mem.join()
+    after = os.times()
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} exited {proc.returncode}:\n{stdout}")
+    manifest = json.loads((out / "run.json").read_text(encoding="utf-8"))
+    report = re.search(r"written in ([0-9.]+) s", stdout)
+    return {"wall": wall, "analysis": manifest["seconds"], "report": float(report.group(1)) if report else float("nan"),
+            "computed": manifest["computed"], "cached": manifest["cached"],
+            "cpu": (after.children_user - before.children_user) + (after.children_system - before.children_system),
+            "rss": mem.rss / GIB, "pss": mem.pss / GIB, "load": load}
+
+
+def spread(values: list, fmt: str = "{:.1f}") -> str:
+    """'median (min-max)' of the repeats."""
+    med = fmt.format(statistics.median(values))
+    return med if len(values) == 1 else f"{med} ({fmt.format(min(values))}-{fmt.format(max(values))})"
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "MISSED"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--parts", type=int, default=1000, help="catalog size (default 1000; small for a quick run)")
+    ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=2, help="cold+warm runs per worker count (spread is printed)")
+    ap.add_argument("--jobs", default="1,2", help="worker counts, comma-separated; the first is the baseline")
+    ap.add_argument("--catalog", help="an existing catalog folder instead of generating one")
+    ap.add_argument("--keep", help="keep the results folders under this folder")
+    args = ap.parse_args()
+    jobs = [int(j) for j in args.jobs.split(",")]
+    work = Path(tempfile.mkdtemp(prefix="bench-catalog-"))
+    try:
+        catalog = Path(args.catalog) if args.catalog else work / "catalog"
+        if not args.catalog:
+            subprocess.run([sys.executable, str(ROOT / "scripts" / "make_bench_catalog.py"), str(catalog),
+                            "--parts", str(args.parts), "--seed", str(args.seed)], check=True, stdout=subprocess.DEVNULL)
+        results = {(j, kind): [] for j in jobs for kind in ("cold", "warm")}
+        for r in range(args.repeat):
+            for j in jobs:
+                out = work / f"out-j{j}-r{r}"
+                for kind in ("cold", "warm"):
+                    res = run_once(catalog, out, j)
+                    results[j, kind].append(res)
+                    print(f"  run {r + 1}/{args.repeat} jobs={j} {kind}: {res['wall']:.1f} s "
+                          f"(analysis {res['analysis']:.1f} s, reports {res['report']:.1f} s, "
+                          f"{res['computed']} analysed, {res['cached']} cached), cpu {res['cpu']:.0f} s, "
+                          f"peak RSS {res['rss']:.2f} GiB / PSS {res['pss']:.2f} GiB, load {res['load']:.1f}",
+                          file=sys.stderr, flush=True)
+                if args.keep:
+                    shutil.copytree(out, Path(args.keep) / out.name, dirs_exist_ok=True)
+                shutil.rmtree(out)
+        print_table(args, catalog, jobs, results)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def print_table(args, catalog: Path, jobs: list, results: dict) -> None:
+    n = args.parts if not args.catalog else results[jobs[0], "cold"][0]["computed"]
+    scale = 1000 / n  # targets are for 1,000 parts
+    print(f"catalog throughput: {n} parts ({catalog}), {args.repeat} repeat(s); "
+          f"median (min-max) over repeats; {os.cpu_count()} cores")
+    print(f"{'figure':<34} {'jobs':>4}  {'measured':<24} target")
+    for j in jobs:
+        for kind in ("cold", "warm"):
+            rs = results[j, kind]
+            walls = [r["wall"] for r in rs]
+            if kind == "cold":
+                target = f"< {TARGETS['cold'] * n / 1000:.0f} s ({TARGETS['cold']:.0f} s per 1,000 parts)"
+                ok = statistics.median(walls) < TARGETS["cold"] / scale
+            else:
+                target = f"< {TARGETS['warm']:.0f} s"
+                ok = statistics.median(walls) < TARGETS["warm"]
+            print(f"{kind + ' run, wall s':<34} {j:>4}  {spread(walls):<24} {target}: {verdict(ok)}")
+            print(f"{'  analysis s':<34} {j:>4}  {spread([r['analysis'] for r in rs]):<24}")
+            print(f"{'  reports s':<34} {j:>4}  {spread([r['report'] for r in rs]):<24}")
+            print(f"{'  CPU s (all processes)':<34} {j:>4}  {spread([r['cpu'] for r in rs]):<24}")
+    base = jobs[0]
+    for j in jobs[1:]:
+        for what in ("wall", "analysis", "report"):
+            ratios = [b[what] / r[what] for b, r in zip(results[base, "cold"], results[j, "cold"])]
+            label = {"wall": "speedup, cold wall", "analysis": "  speedup, analysis",
+                     "report": "  speedup, reports"}[what]
+            target = f">= {TARGETS['speedup']}x: {verdict(statistics.median(ratios) >= TARGETS['speedup'])}" \
+                if what == "wall" else ""
+            print(f"{label + f' ({base}->{j} jobs)':<34} {j:>4}  {spread(ratios, '{:.2f}'):<24} {target}")
+    peaks_rss = [r["rss"] for rs in results.values() for r in rs]
+    peaks_pss = [r["pss"] for rs in results.values() for r in rs]
+    for j in jobs:
+        rs = results[j, "cold"] + results[j, "warm"]
+        print(f"{'peak memory, tree PSS GiB':<34} {j:>4}  {spread([r['pss'] for r in rs], '{:.2f}'):<24} "
+              f"< {TARGETS['memory']:.0f} GiB: {verdict(max(r['pss'] for r in rs) < TARGETS['memory'])}")
+        print(f"{'peak memory, tree RSS sum GiB':<34} {j:>4}  {spread([r['rss'] for r in rs], '{:.2f}'):<24} "
+              f"(upper bound: shared pages counted per process)")
+    print(f"highest peak: PSS {max(peaks_pss):.2f} GiB, RSS sum {max(peaks_rss):.2f} GiB; "
+          f"load average at the starts {min(r['load'] for rs in results.values() for r in rs):.1f}-"
+          f"{max(r['load'] for rs in results.values() for r in rs):.1f}")
+
+
+if __name__ == "__main__":
+    main()
