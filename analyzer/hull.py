@@ -113,10 +113,7 @@ def _merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     n_groups = group.max() + 1
 
     verts = hull.points * size + centre
-    first = np.full(n_groups, -1)
-    for t in range(len(tri)):
-        if first[group[t]] < 0:
-            first[group[t]] = t
+    _, first = np.unique(group, return_index=True)
     normals = eq[first, :3] / np.linalg.norm(eq[first, :3], axis=1)[:, None]
     # Back to mesh coordinates: n.x_unit + d = 0 with x_unit = (x - centre)/size.
     offsets = eq[first, 3] * size - normals @ centre
@@ -194,22 +191,47 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
 
 
 def _polygons(tri, group, verts, normals, n_groups):
-    """Corners of each face, counter-clockwise seen from outside."""
-    polys = []
-    members = [[] for _ in range(n_groups)]
-    for t, g in enumerate(group):
-        members[g].append(t)
-    for g in range(n_groups):
-        idx = np.unique(tri[members[g]].ravel())
-        pts = verts[idx]
-        n = normals[g]
-        u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-        u /= np.linalg.norm(u)
-        v = np.cross(n, u)
-        c = pts.mean(axis=0)
-        ang = np.arctan2((pts - c) @ v, (pts - c) @ u)
-        polys.append(pts[np.argsort(ang)])
+    """Corners of each face, counter-clockwise seen from outside: the face's distinct
+    vertices sorted by their angle about the vertices' mean, in the basis (u, v) of the
+    face plane with u = n x (x or y axis) and v = n x u, the angle in (-pi, pi]."""
+    n_verts = len(verts)
+    key = np.unique(np.repeat(group, 3) * n_verts + tri.ravel())
+    face, vid = key // n_verts, key % n_verts
+    pts = verts[vid]
+    u, v = _plane_basis(normals)
+    counts = np.bincount(face, minlength=n_groups)
+    centre = np.stack([np.bincount(face, pts[:, k], n_groups) for k in range(3)], axis=1) / counts[:, None]
+    rel = pts - centre[face]
+    ang = np.arctan2(np.einsum("ij,ij->i", rel, v[face]), np.einsum("ij,ij->i", rel, u[face]))
+    order = np.lexsort((ang, face))
+    polys = np.split(pts[order], np.cumsum(counts)[:-1])
+    # All faces at once rounds the angles differently in the last bits; that only
+    # matters for a corner on the cut at angle pi (common on axis-aligned CAD faces),
+    # where it would move the polygon's first corner.  Those faces take the per-face
+    # arithmetic, so corners come out exactly as from a one-face-at-a-time loop.
+    near_cut = np.unique(face[np.abs(ang) > np.pi - 1e-6])
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    for g in near_cut.tolist():
+        polys[g] = _polygon(pts[starts[g]:starts[g + 1]], normals[g])
     return polys
+
+
+def _polygon(pts, n):
+    """One face's corners (given in vertex-id order) counter-clockwise, the per-face
+    arithmetic."""
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    c = pts.mean(axis=0)
+    ang = np.arctan2((pts - c) @ v, (pts - c) @ u)
+    return pts[np.argsort(ang)]
+
+
+def _plane_basis(normals):
+    axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    u = np.cross(normals, axis)
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    return u, np.cross(normals, u)
 
 
 def _face_order(areas: np.ndarray, normals: np.ndarray) -> np.ndarray:
