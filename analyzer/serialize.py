@@ -28,8 +28,10 @@ def _deg(x: float) -> float | None:
     return round(math.degrees(x), 9) + 0.0
 
 
-def _vec(v) -> list:
-    return [_g(x) for x in np.asarray(v).tolist()]
+def _vec(v, decimals: int = 12) -> list:
+    """Rounded to a fixed number of decimals, so that noise far below the part's size
+    (a normal's -4e-17) prints as 0; + 0.0 turns -0.0 into 0.0."""
+    return [round(x, decimals) + 0.0 for x in np.asarray(v, dtype=float).tolist()]
 
 
 def _strategy(plan: PartPlan, s: Strategy) -> dict:
@@ -47,6 +49,8 @@ def _strategy(plan: PartPlan, s: Strategy) -> dict:
 def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
     """The JSON contract of ``analyzer plan --json`` and of ``parts/<part>.json``."""
     f, t, sp = plan.faces, plan.transitions, plan.spectrum
+    # Lengths to 1e-12 of the part's size, whatever its units.
+    dec = 12 - int(math.floor(math.log10(f.size)))
     orientable = {face for face, _ in plan.orientable}
     doc = {
         "schema_version": SCHEMA_VERSION,
@@ -54,7 +58,7 @@ def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
         "part": part,
         "model": plan.params.model,
         "params": plan.params.as_dict(),
-        "com": _vec(plan.com),
+        "com": _vec(plan.com, dec),
         "com_source": plan.com_source,
         "warnings": list(plan.warnings),
         "n_triangles": plan.n_triangles,
@@ -64,12 +68,12 @@ def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
                 "id": i,
                 "normal": _vec(f.normals[i]),
                 "area": _g(f.areas[i]),
-                "centroid": _vec(f.centroids[i]),
+                "centroid": _vec(f.centroids[i], dec),
                 "stable": bool(t.stable[i]),
                 "resting": bool(plan.hierarchy.recurrent[0, i]),
                 "orientable": i in orientable,
                 "com_height": _g(t.height[i]),
-                "vertices": [_vec(p) for p in f.polygons[i]],
+                "vertices": [_vec(p, dec) for p in f.polygons[i]],
             }
             for i in range(f.n)
         ],
@@ -101,6 +105,22 @@ def plan_to_dict(plan: PartPlan, part: str | None = None) -> dict:
     return doc
 
 
+def _compact(value) -> str:
+    return json.dumps(value, ensure_ascii=False, allow_nan=False, separators=(",", ":"))
+
+
 def dumps(doc: dict) -> str:
-    """Canonical text of a document (stable key order as built, 1-space indent)."""
-    return json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+    """Canonical text of a document: one top-level key per line, and one element per line
+    for lists of records (faces, transitions, actions, classes, outcomes), each compact.
+
+    Readable with a pager or a diff, and fast (json's C encoder only serves compact
+    output; indenting a big part's 1.5 million class entries took seconds)."""
+    lines = []
+    for key, value in doc.items():
+        head = f" {_compact(key)}:"
+        if isinstance(value, list) and value and isinstance(value[0], (dict, list)):
+            body = ",\n  ".join(_compact(v) for v in value)
+            lines.append(f"{head} [\n  {body}\n ]")
+        else:
+            lines.append(f"{head} {_compact(value)}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
