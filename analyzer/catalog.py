@@ -35,8 +35,13 @@ MESH_SUFFIXES = frozenset({".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".3m
 #: Per-part time limit (seconds) when the manifest does not set one.
 DEFAULT_TIME_LIMIT_S = 300.0
 
+#: Per-part memory limit (MiB) when the manifest does not set one: room for the largest
+#: mesh the loader accepts (meshio.MAX_TRIANGLES, 5 million triangles, about 600 bytes
+#: each at the analysis' peak).
+DEFAULT_MEMORY_LIMIT_MB = 4096.0
+
 _DEFAULT_KEYS = {"model", "coplanar_tol_deg", "merge_tol", "angle_tol_deg", "stable_tol", "budget",
-                 "units", "time_limit_s"}
+                 "units", "time_limit_s", "memory_limit_mb"}
 _FEEDER_KEYS = {"tilt_accuracy_deg", "max_tilt_deg", "max_wobbles"}
 _PART_KEYS = {"id", "file", "com", "target", "initial", "notes"}
 _TARGET_KEYS = {"faces", "normal", "tol_deg"}
@@ -88,6 +93,7 @@ class Catalog:
     feeder: Feeder
     units: str | None
     time_limit_s: float
+    memory_limit_mb: float
     parts: tuple
 
 
@@ -110,10 +116,11 @@ def part_stem(part_id: str) -> str:
     return f"{readable}-{digest}" if readable else digest
 
 
-def load_catalog(root, time_limit_s: float | None = None) -> Catalog:
+def load_catalog(root, time_limit_s: float | None = None, memory_limit_mb: float | None = None) -> Catalog:
     """Read the catalog folder ``root`` (and its ``catalog.toml`` if present).
 
-    time_limit_s: overrides the manifest's per-part time limit (seconds).
+    time_limit_s:    overrides the manifest's per-part time limit (seconds).
+    memory_limit_mb: overrides the manifest's per-part memory limit (MiB, 2**20 bytes).
     Raises CatalogError for a missing folder or a manifest that cannot be trusted.
     """
     root = Path(root)
@@ -131,12 +138,8 @@ def load_catalog(root, time_limit_s: float | None = None) -> Catalog:
     params = _params(defaults, f"{where} [defaults]")
     feeder = _feeder(feeder_t, f"{where} [feeder]")
     units = _opt(defaults, "units", str, f"{where} [defaults]")
-    limit = _opt(defaults, "time_limit_s", float, f"{where} [defaults]")
-    if time_limit_s is not None:
-        limit = time_limit_s
-    limit = DEFAULT_TIME_LIMIT_S if limit is None else limit
-    if not (math.isfinite(limit) and limit > 0):
-        raise CatalogError(f"{where}: time_limit_s must be a positive number of seconds, got {limit!r}")
+    limit = _limit(defaults, "time_limit_s", time_limit_s, DEFAULT_TIME_LIMIT_S, "seconds", where)
+    memory = _limit(defaults, "memory_limit_mb", memory_limit_mb, DEFAULT_MEMORY_LIMIT_MB, "MiB", where)
 
     entries = doc.get("part", [])
     if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
@@ -145,7 +148,7 @@ def load_catalog(root, time_limit_s: float | None = None) -> Catalog:
     listed = {s.file for s in specs}
     specs += [s for s in _discover(root) if s.file not in listed]
     return Catalog(root=root, manifest=manifest if manifest.is_file() else None, params=params,
-                   feeder=feeder, units=units, time_limit_s=float(limit), parts=_unique(specs))
+                   feeder=feeder, units=units, time_limit_s=limit, memory_limit_mb=memory, parts=_unique(specs))
 
 
 # -- manifest -------------------------------------------------------------------------
@@ -188,6 +191,15 @@ def _opt(table: dict, key: str, kind: type, where: str):
 
 
 _KIND_NAMES = {float: "a number", int: "an integer", str: "a string"}
+
+
+def _limit(defaults: dict, key: str, override: float | None, default: float, unit: str, where: str) -> float:
+    """A per-part limit: the command line's ``override``, else the manifest's, else ``default``."""
+    value = _opt(defaults, key, float, f"{where} [defaults]")
+    value = override if override is not None else default if value is None else value
+    if not (math.isfinite(value) and value > 0):
+        raise CatalogError(f"{where}: {key} must be a positive number of {unit}, got {value!r}")
+    return float(value)
 
 
 def _params(table: dict, where: str) -> PlanParams:

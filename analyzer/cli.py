@@ -111,7 +111,7 @@ def cmd_run(args) -> int:
     else:
         catalog_dir = Path(args.catalog)
         out = Path(args.out) if args.out else Path("reports") / catalog_dir.resolve().name
-    catalog = load_catalog(catalog_dir, time_limit_s=args.timeout)
+    catalog = load_catalog(catalog_dir, time_limit_s=args.timeout, memory_limit_mb=args.memory_limit)
     report = None if args.no_report else (lambda folder: _render(folder, args.jobs, args.pdf))
     result = run_catalog(catalog, out, jobs=args.jobs, backend=args.backend, scheduler=args.scheduler,
                          compare_with=args.compare, report=report)
@@ -145,11 +145,16 @@ def _jobs(text: str) -> int:
     return n
 
 
-def _seconds(text: str) -> float:
-    x = float(text)
-    if not x > 0:
-        raise argparse.ArgumentTypeError(f"--timeout must be a positive number of seconds, got {text}")
-    return x
+def _positive(option: str, unit: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            x = float("nan")
+        if not (x > 0 and x != float("inf")):
+            raise argparse.ArgumentTypeError(f"{option} must be a positive number of {unit}, got {text}")
+        return x
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -175,8 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", choices=["loky", "dask"], default="loky",
                    help="loky: processes on this machine (default); dask: a Dask cluster (--scheduler)")
     r.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address for --backend dask, e.g. tcp://host:8786")
-    r.add_argument("--timeout", type=_seconds, metavar="SECONDS",
+    r.add_argument("--timeout", type=_positive("--timeout", "seconds"), metavar="SECONDS",
                    help="per-part time limit (default: catalog.toml's time_limit_s, else 300)")
+    r.add_argument("--memory-limit", type=_positive("--memory-limit", "MiB"), metavar="MB",
+                   help="per-part memory limit in MiB (default: catalog.toml's memory_limit_mb, else 4096)")
     r.add_argument("--fail-on", choices=["flagged", "error"],
                    help="exit 1 if any part failed (error) or failed or is flagged (flagged)")
     r.add_argument("--compare", metavar="DIR", help="a previous results folder: list what changed since")

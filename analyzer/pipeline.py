@@ -4,13 +4,15 @@
   through joblib's dask backend (``scheduler``: the workers must see the catalog folder at
   the same path and have the same analyzer installed).
 * Each part is analysed in a forked child process that the worker waits for: a part
-  running past the time limit is killed and reported, and a part that kills its process
-  (segfault, os._exit, out of memory) is reported failed while the worker carries on.
-  POSIX only (os.fork).
+  running past the time limit, or holding more memory than the memory limit, is killed
+  and reported, and a part that kills its process (segfault, os._exit, the system's
+  out-of-memory killer) is reported failed while the worker carries on.  POSIX only
+  (os.fork); the memory limit needs Linux's /proc.
 * Cached in ``OUT/.cache`` by (mesh SHA-256, file name, planner parameters, COM / target /
   initial faces, analyzer version): a re-run of an unchanged catalog recomputes nothing,
   and a killed run resumes, since each finished part is stored as soon as it arrives.
-  Timeouts and crashes are not cached (they may be transient); deterministic errors are.
+  Timeouts, memory-limit stops and crashes are not cached (they may be transient or
+  depend on the limits); deterministic errors are.
 * One run per results folder at a time (an advisory lock on ``OUT/.lock``, released by
   the system even if the run is killed).
 """
@@ -41,6 +43,11 @@ from .serialize import SCHEMA_VERSION, plan_to_dict
 
 #: A forked analysis outliving its time limit by this much (its worker gone) kills itself.
 _ORPHAN_GRACE_S = 10.0
+
+#: How often (seconds) the worker samples its analysis' memory under a memory limit.
+_MEMORY_POLL_S = 0.01
+
+_PAGE = os.sysconf("SC_PAGE_SIZE")
 
 #: File descriptors of the locks this process holds: a forked child closes its copies, or a
 #: child outliving a killed run would keep the folder locked against the resuming run.
@@ -105,9 +112,7 @@ def output_lock(out: Path):
 def analyze_task(task: dict) -> dict:
     """The plan document (``plan_to_dict``, without a part name) of one task; runs with the
     catalog folder as the current directory so messages name the file as the catalog does."""
-    with open(task["file"], "rb") as f:
-        digest = hashlib.sha256(f.read()).hexdigest()
-    if digest != task["sha256"]:
+    if _sha256(task["file"]) != task["sha256"]:
         raise SourceChanged(f"{task['file']} changed while the run was reading it; it will be analysed next run")
     target = Target.parse(task["target"], task["target_tol_deg"]) if task["target"] else None
     plan = analyze_part(task["file"], com=task["com"], params=PlanParams(**task["params"]),
@@ -129,6 +134,8 @@ def _child(analyze, task: dict, limit_s: float, w: int) -> None:
             outcome = {"status": "error", "error": str(exc), "cacheable": True}
         except SourceChanged as exc:
             outcome = {"status": "error", "error": str(exc), "cacheable": False}
+        except MemoryError as exc:  # an allocation the system refused outright
+            outcome = {"status": "error", "error": f"out of memory: {exc}", "cacheable": False}
         except Exception as exc:  # a bug or resource exhaustion: report it, do not cache it
             outcome = {"status": "error", "error": f"internal error: {type(exc).__name__}: {exc}", "cacheable": False}
         with os.fdopen(w, "wb") as pipe:
@@ -137,46 +144,78 @@ def _child(analyze, task: dict, limit_s: float, w: int) -> None:
         os._exit(0)
 
 
-def run_isolated(task: dict, limit_s: float, analyze=analyze_task) -> dict:
+def _anon_bytes(pid: int) -> int | None:
+    """Anonymous resident memory of process ``pid`` in bytes (resident minus file-backed
+    and shared pages, from /proc/PID/statm: constant time), or None where there is no /proc."""
+    try:
+        with open(f"/proc/{pid}/statm", "rb") as f:
+            fields = f.read().split()
+    except OSError:
+        return None
+    return (int(fields[1]) - int(fields[2])) * _PAGE
+
+
+def run_isolated(task: dict, limit_s: float, analyze=analyze_task, memory_limit_mb: float | None = None) -> dict:
     """Analyse ``task`` in a forked child, at most ``limit_s`` seconds; the outcome is
-    {"status": "ok", "doc"} or {"status": "error", "error", "cacheable"}, plus "seconds"."""
+    {"status": "ok", "doc"} or {"status": "error", "error", "cacheable"}, plus "seconds".
+
+    memory_limit_mb: the most memory (MiB) the analysis may add to what the child shares
+    with this process at the fork.  Sampled every _MEMORY_POLL_S from the child's
+    anonymous resident pages, the memory numpy, BLAS threads and qhull really use (an
+    address-space rlimit would also count the reserved, untouched arenas of BLAS threads,
+    and makes OpenBLAS exit or deadlock in the child when an allocation fails); a child
+    over the limit is killed.
+    """
     start = time.monotonic()
+    base = _anon_bytes(os.getpid()) if memory_limit_mb else None
+    budget = memory_limit_mb * 2**20 if base is not None else None
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:
         os.close(r)
         _child(analyze, task, limit_s, w)
     os.close(w)
-    chunks, timed_out = [], False
+    chunks, stopped, peak = [], None, 0
     with os.fdopen(r, "rb", buffering=0) as pipe:
         while True:
             remaining = start + limit_s - time.monotonic()
-            if remaining <= 0 or not select.select([pipe], [], [], remaining)[0]:
-                timed_out = True
-                os.kill(pid, signal.SIGKILL)
+            if remaining <= 0:
+                stopped = f"stopped: still running after the per-part time limit of {limit_s:g} s"
                 break
+            ready = select.select([pipe], [], [], remaining if budget is None else min(remaining, _MEMORY_POLL_S))[0]
+            if budget is not None:
+                peak = max(peak, (_anon_bytes(pid) or base) - base)
+                if peak > budget:
+                    stopped = (f"stopped: used more than the per-part memory limit of {memory_limit_mb:g} MiB "
+                               f"(at least {peak / 2**20:.0f} MiB)")
+                    break
+            if not ready:
+                continue
             chunk = pipe.read(1 << 20)
             if not chunk:
                 break
             chunks.append(chunk)
+    if stopped:
+        os.kill(pid, signal.SIGKILL)
     _, status = os.waitpid(pid, 0)
     seconds = time.monotonic() - start
-    if timed_out:
-        return {"status": "error", "error": f"stopped: still running after the per-part time limit of {limit_s:g} s",
-                "cacheable": False, "seconds": seconds}
+    if stopped:
+        return {"status": "error", "error": stopped, "cacheable": False, "seconds": seconds}
     try:
         outcome = pickle.loads(b"".join(chunks))
     except Exception:
         code = os.waitstatus_to_exitcode(status)
         how = f"killed by signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+        if code == -signal.SIGKILL:
+            how += ", e.g. by the system's out-of-memory killer"
         return {"status": "error", "error": f"the analysis process died ({how}) before giving a result",
                 "cacheable": False, "seconds": seconds}
     outcome["seconds"] = seconds
     return outcome
 
 
-def _supervised(part_id: str, task: dict, limit_s: float, analyze) -> tuple:
-    return part_id, run_isolated(task, limit_s, analyze)
+def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float, analyze) -> tuple:
+    return part_id, run_isolated(task, limit_s, analyze, memory_limit_mb)
 
 
 # -- the cache ------------------------------------------------------------------------
@@ -347,13 +386,16 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
             else:
                 todo.append((spec.id, task))
 
+        if backend == "loky" and _anon_bytes(os.getpid()) is None:
+            print("warning: no /proc here: the per-part memory limit is not enforced", file=log, flush=True)
         specs = {s.id: s for s in catalog.parts}
         n_cached = sum(1 for o in outcomes.values() if o.get("cached"))
         if n_cached:
             print(f"{n_cached} of {len(catalog.parts)} parts unchanged since the last run (cached)", file=log, flush=True)
         bar = _Progress(len(todo), log, progress)
         try:
-            calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, analyze) for pid, task in todo)
+            calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, catalog.memory_limit_mb, analyze)
+                     for pid, task in todo)
             for pid, outcome in parallel(calls) if todo else ():
                 if outcome.pop("cacheable", False):
                     write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # key order is the document's
@@ -382,7 +424,8 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
             "seconds": round(time.monotonic() - t0, 3),
             "catalog": str(catalog.root), "manifest": str(catalog.manifest) if catalog.manifest else None,
             "units": catalog.units, "params": catalog.params.as_dict(), "feeder": catalog.feeder.as_dict(),
-            "time_limit_s": catalog.time_limit_s, "jobs": effective_n_jobs(jobs) if backend == "loky" else None,
+            "time_limit_s": catalog.time_limit_s, "memory_limit_mb": catalog.memory_limit_mb,
+            "jobs": effective_n_jobs(jobs) if backend == "loky" else None,
             "backend": backend, "scheduler": scheduler, "counts": counts, "computed": computed, "cached": n_cached,
             "parts": [{"part": r["part"], "file": r["file"], "sha256": r["sha256"], "status": r["status"],
                        "flags": r["flags"].split(";") if r["flags"] else [], "cached": r["cached"],

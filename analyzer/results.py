@@ -21,7 +21,7 @@ from .serialize import dumps
 
 SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientable", "min_outcome_size",
                    "shortest_len", "min_window_deg", "max_tilt_deg", "best_faces", "flags", "error",
-                   "sha256", "cached", "seconds", "json")
+                   "warnings", "sha256", "cached", "seconds", "json")
 _INT = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len")
 _FLOAT = ("min_window_deg", "max_tilt_deg", "seconds")
 TMP_SUFFIX = ".tmp"
@@ -89,6 +89,7 @@ def summary_row(doc: dict, feeder: Feeder, cached: bool, seconds: float | None) 
     row = {c: None for c in SUMMARY_COLUMNS}
     row.update(part=doc["part"], status=doc["status"], file=doc["source"]["file"], sha256=doc["source"]["sha256"],
                flags=";".join(f["code"] for f in doc["flags"]), error=doc.get("error", ""),
+               warnings="; ".join(doc.get("warnings", ())),
                cached=cached, seconds=seconds, json=json_path(doc["part"]), best_faces="")
     if doc["status"] == "ok":
         best = recommended(doc, feeder)

@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from analyzer import analyze_part
-from analyzer.catalog import CatalogError, load_catalog, part_stem
+from analyzer.catalog import DEFAULT_MEMORY_LIMIT_MB, DEFAULT_TIME_LIMIT_S, CatalogError, load_catalog, part_stem
 from analyzer.flags import CODES, Feeder, part_flags
 from analyzer.serialize import plan_to_dict
 from analyzer.shapes import Coin, box
@@ -84,6 +84,7 @@ merge_tol = 1e-5
 angle_tol_deg = 0.01
 units = "mm"
 time_limit_s = 12
+memory_limit_mb = 512
 
 [feeder]
 tilt_accuracy_deg = 2
@@ -107,7 +108,7 @@ target = { normal = [0, 0, 1] }
     assert cat.params.model == "paper" and cat.params.coplanar_tol_deg == 0.5
     assert cat.params.merge_tol == 1e-5 and cat.params.angle_tol_deg == 0.01
     assert cat.feeder == Feeder(tilt_accuracy_deg=2.0, max_tilt_deg=60.5, max_wobbles=4)
-    assert cat.units == "mm" and cat.time_limit_s == 12
+    assert cat.units == "mm" and cat.time_limit_s == 12 and cat.memory_limit_mb == 512
     p = parts(cat)
     assert sorted(p) == ["coin", "coin_up", "other/brick"]  # coin.stl is not found a second time
     assert p["coin"].com == (0.0, 0.0, -0.05) and p["coin"].target == {"faces": [0, 3]}
@@ -115,6 +116,10 @@ target = { normal = [0, 0, 1] }
     assert p["coin_up"].file == "coin.stl" and p["coin_up"].target == {"normal": [0.0, 0.0, 1.0], "tol_deg": 5.0}
     assert all(s.error is None for s in cat.parts)
     assert load_catalog(tmp_path, time_limit_s=3).time_limit_s == 3
+    assert load_catalog(tmp_path, memory_limit_mb=64).memory_limit_mb == 64
+    (tmp_path / "catalog.toml").unlink()
+    assert load_catalog(tmp_path).memory_limit_mb == DEFAULT_MEMORY_LIMIT_MB
+    assert load_catalog(tmp_path).time_limit_s == DEFAULT_TIME_LIMIT_S
 
 
 @pytest.mark.parametrize("text, key", [
@@ -128,6 +133,9 @@ target = { normal = [0, 0, 1] }
     ("[defaults]\ncoplanar_tol_deg = '1'", "coplanar_tol_deg"),
     ("[defaults]\nangle_tol_deg = -1", "angle_tol_deg"),
     ("[defaults]\ntime_limit_s = 0", "time_limit_s"),
+    ("[defaults]\nmemory_limit_mb = -5", "memory_limit_mb"),
+    ("[defaults]\nmemory_limit_mb = 'lots'", "memory_limit_mb"),
+    ("[defaults]\nmemory_limit_mb = inf", "memory_limit_mb"),
     ("[defaults]\nunits = 1", "units"),
     ("[feeder]\nmax_wobbles = 1.5", "max_wobbles"),
     ("[feeder]\ntilt_accuracy_deg = 'fine'", "tilt_accuracy_deg"),
