@@ -32,6 +32,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .angles import Transitions
+from .cover import from_bits, to_bits
 from .spectrum import Spectrum
 
 
@@ -77,6 +78,7 @@ class ClassHierarchy:
     dst: np.ndarray
     merge_level: np.ndarray
     _adjacency: list = field(default_factory=list, repr=False)
+    _memo: dict = field(default_factory=dict, repr=False)
 
     @property
     def m(self) -> int:
@@ -361,24 +363,95 @@ def _group(values: np.ndarray, stop: int) -> dict:
 
 def forward_projection(hier: ClassHierarchy, k: int, start) -> np.ndarray:
     """F_{A_k}(start): the faces of the recurrent classes of G_k reachable from ``start``
-    (paper, section 9).  Returns a sorted array of face ids.
+    (paper, section 9).  Returns a sorted array of face ids."""
+    bits = project_bits(hier, k, to_bits([int(f) for f in start]))
+    return np.asarray(from_bits(bits), dtype=np.int64)
 
-    A plain depth-first search over adjacency lists sorted by level (G_k's edges out of a
-    face are a prefix of its list): beliefs are small and a search touches only what it
-    reaches, where building G_k as a sparse matrix would cost O(e) per call."""
+
+#: Projections remembered per hierarchy (face entries over all levels) before the
+#: least recently used levels are forgotten.
+MEMO_ENTRIES = 1_000_000
+
+
+def project_bits(hier: ClassHierarchy, k: int, start: int) -> int:
+    """F_{A_k} of a face bitset, as a bitset.
+
+    F_{A_k}({f}) is remembered for every face a search passes through: a search over
+    beliefs asks for the same levels again and again, and then a projection is the OR
+    of its faces' entries."""
+    memo = hier._memo.pop(k, None)
+    if memo is None:
+        memo = {}
+        total = sum(len(v) for v in hier._memo.values())
+        while hier._memo and total > MEMO_ENTRIES:
+            total -= len(hier._memo.pop(next(iter(hier._memo))))
+    hier._memo[k] = memo
+    out = 0
+    for f in from_bits(start):
+        if f not in memo:
+            _project_from(hier, k, f, memo)
+        out |= memo[f]
+    return out
+
+
+def _project_from(hier: ClassHierarchy, k: int, root: int, memo: dict) -> None:
+    """Tarjan's SCC search in G_k from ``root``, skipping faces already in ``memo``, that
+    stores F_{A_k}({v}) for every face it finishes: a bottom component projects onto
+    itself, any other onto the OR of what its leaving edges reach.  (A face on the
+    stack that v reaches lies in v's component, so only edges to finished faces leave.)"""
     bounds, level, target = hier.adjacency()
-    seen = set(int(f) for f in start)
-    stack = list(seen)
-    while stack:
-        u = stack.pop()
-        for p in range(bounds[u], bounds[u + 1]):
-            if level[p] > k:
+    index = {root: 0}
+    low = {root: 0}
+    reach = {root: 0}
+    leaves = {root: False}
+    stack = [root]
+    on_stack = {root}
+    work = [[root, bounds[root]]]
+    while work:
+        frame = work[-1]
+        v, p = frame
+        end = bounds[v + 1]
+        descended = False
+        while p < end and level[p] <= k:
+            w = target[p]
+            p += 1
+            if w in memo:
+                reach[v] |= memo[w]
+                leaves[v] = True
+            elif w not in index:
+                frame[1] = p
+                index[w] = low[w] = len(index)
+                reach[w], leaves[w] = 0, False
+                stack.append(w)
+                on_stack.add(w)
+                work.append([w, bounds[w]])
+                descended = True
                 break
-            v = target[p]
-            if v not in seen:
-                seen.add(v)
-                stack.append(v)
-    reached = np.fromiter(seen, dtype=np.int64, count=len(seen))
-    reached = reached[hier.recurrent[k, reached]]
-    reached.sort()
-    return reached
+            elif w in on_stack and index[w] < low[v]:
+                low[v] = index[w]
+        if descended:
+            continue
+        work.pop()
+        if low[v] == index[v]:
+            members, acc, leaving = [], 0, False
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                members.append(w)
+                acc |= reach[w]
+                leaving = leaving or leaves[w]
+                if w == v:
+                    break
+            if not leaving:
+                acc = 0
+                for w in members:
+                    acc |= 1 << w
+            for w in members:
+                memo[w] = acc
+        if work:
+            u = work[-1][0]
+            if v in memo:
+                reach[u] |= memo[v]
+                leaves[u] = True
+            elif low[v] < low[u]:
+                low[u] = low[v]

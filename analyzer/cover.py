@@ -14,9 +14,17 @@ def to_bits(faces) -> int:
     """Bitset of an iterable of face ids, or of a boolean mask."""
     if not isinstance(faces, (np.ndarray, list, tuple)):
         faces = list(faces)
+    if isinstance(faces, np.ndarray) and faces.dtype == bool:
+        return int.from_bytes(np.packbits(faces, bitorder="little").tobytes(), "little")
+    is_mask = bool(len(faces)) and isinstance(faces[0], (bool, np.bool_))
+    if len(faces) <= 64 and not isinstance(faces, np.ndarray) and not is_mask:
+        bits = 0
+        for f in faces:
+            bits |= 1 << int(f)
+        return bits
     arr = np.asarray(faces)
     if arr.dtype == bool:
-        return int.from_bytes(np.packbits(arr, bitorder="little").tobytes(), "little")
+        return to_bits(arr)
     arr = arr.astype(np.int64).ravel()
     if not arr.size:
         return 0
@@ -27,7 +35,8 @@ def to_bits(faces) -> int:
 
 def from_bits(bits: int) -> tuple[int, ...]:
     """Sorted face ids of a bitset."""
-    if bits < 1 << 64:
+    if bits < 1 << 64 or bits.bit_count() <= 32:
+        # Few faces: peeling the lowest bit is cheaper than a round trip through numpy.
         out = []
         while bits:
             low = bits & -bits
@@ -59,10 +68,11 @@ class SetCover:
         self.exhausted = False
         self.max_size = max_size
         best: dict[int, tuple] = {}
+        widths = np.asarray(width, dtype=float).tolist()
         for L, s in sets:
             s &= universe
             if s:
-                key = (float(width[L]), int(L))
+                key = (widths[L], int(L))
                 if s not in best or key > best[s]:
                     best[s] = key
         pool = sorted(((key, s) for s, key in best.items()), reverse=True)
