@@ -1,5 +1,6 @@
-"""Catalog runs end to end: outputs, determinism across jobs and backends, caching and
-resume after SIGKILL, isolation of timeouts and crashes, the lock, compare, the CLI."""
+"""Catalog runs end to end: outputs, determinism across jobs and backends, caching,
+isolation of timeouts and crashes, the lock, compare, the CLI.  SIGKILL at random
+moments, the memory limit and every bad file in a catalog: tests/test_faults.py."""
 import io
 import json
 import os
@@ -230,7 +231,7 @@ def test_a_second_run_on_the_same_folder_is_refused(catalog_dir, tmp_path, capsy
     assert main(["run", str(catalog_dir), "--out", str(out), "--no-report", "--jobs", "1"]) == 0
 
 
-# -- kill and resume ------------------------------------------------------------------
+# -- a bigger catalog (tests/test_faults.py kills runs over it) -------------------------
 
 def big_catalog(root: Path, n: int = 40) -> Path:
     rng = np.random.default_rng(11)
@@ -238,29 +239,6 @@ def big_catalog(root: Path, n: int = 40) -> Path:
     for i in range(n):
         convex_mesh(random_polytope(rng, 10 + i % 7)).export(root / f"p{i:02d}.stl", file_type="stl")
     return root
-
-
-def test_sigkill_mid_run_then_resume_recomputes_only_unfinished(tmp_path):
-    root = big_catalog(tmp_path / "big")
-    out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "analyzer.cli", "run", str(root), "--out", str(out), "--jobs", "1", "--no-report"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((out / ".cache").glob("*.json"))) < 5:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    finished = len(list((out / ".cache").glob("*.json")))
-    assert 5 <= finished < 40, "the run must be killed part way"
-    assert not (out / "summary.csv").exists()
-    for p in (out / "parts").glob("*.json"):  # whatever was written is whole
-        assert json.loads(p.read_text())["status"] == "ok"
-
-    resumed = run(root, out, jobs=2)
-    assert resumed.computed == 40 - finished and resumed.cached == finished
-    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
-    run(root, tmp_path / "fresh", jobs=2)
-    assert part_files(out) == part_files(tmp_path / "fresh")
 
 
 # -- dask -----------------------------------------------------------------------------
