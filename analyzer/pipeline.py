@@ -7,7 +7,8 @@
   running past the time limit, or holding more memory than the memory limit, is killed
   and reported, and a part that kills its process (segfault, os._exit, the system's
   out-of-memory killer) is reported failed while the worker carries on.  POSIX only
-  (os.fork); the memory limit needs Linux's /proc.
+  (os.fork); the memory limit needs Linux's /proc.  A worker process itself killed (not
+  by a part: the parts run in its children) is replaced and its parts run again.
 * Cached in ``OUT/.cache`` by (mesh SHA-256, file name, planner parameters, COM / target /
   initial faces, analyzer version): a re-run of an unchanged catalog recomputes nothing,
   and a killed run resumes, since each finished part is stored as soon as it arrives.
@@ -33,6 +34,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from joblib import Parallel, delayed, effective_n_jobs, parallel_config
+from joblib.externals.loky.process_executor import TerminatedWorkerError
 
 from . import __version__
 from .analyze import PlanParams, Target, analyze_part
@@ -48,6 +50,19 @@ _ORPHAN_GRACE_S = 10.0
 _MEMORY_POLL_S = 0.01
 
 _PAGE = os.sysconf("SC_PAGE_SIZE")
+
+#: How many times a run starts its workers again after one of them was killed.
+_WORKER_RETRIES = 2
+
+
+def _worker_deaths(backend: str) -> tuple:
+    """What joblib raises when a worker process (not an analysis) dies: loky's error, or
+    Dask's once the scheduler gave up retrying the task elsewhere."""
+    if backend == "dask":
+        from distributed.scheduler import KilledWorker
+        return (KilledWorker,)
+    return (TerminatedWorkerError,)
+
 
 #: File descriptors of the locks this process holds: a forked child closes its copies, or a
 #: child outliving a killed run would keep the folder locked against the resuming run.
@@ -393,14 +408,30 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         if n_cached:
             print(f"{n_cached} of {len(catalog.parts)} parts unchanged since the last run (cached)", file=log, flush=True)
         bar = _Progress(len(todo), log, progress)
+        pending = dict(todo)
         try:
-            calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, catalog.memory_limit_mb, analyze)
-                     for pid, task in todo)
-            for pid, outcome in parallel(calls) if todo else ():
-                if outcome.pop("cacheable", False):
-                    write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # key order is the document's
+            for attempt in range(_WORKER_RETRIES + 1):
+                calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, catalog.memory_limit_mb, analyze)
+                         for pid, task in list(pending.items()))
+                try:
+                    for pid, outcome in parallel(calls) if pending else ():
+                        del pending[pid]
+                        if outcome.pop("cacheable", False):
+                            write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # the document's key order
+                        outcomes[pid] = {**outcome, "cached": False}
+                        write_part(out, part_document(specs[pid], shas[pid], outcome, catalog.feeder))
+                        bar.part(pid, outcome)
+                    break
+                except _worker_deaths(backend) as exc:
+                    # A worker itself killed (the analyses run in its children, so not by a
+                    # part): its parts and those queued are lost; run them again.
+                    print(f"a worker process died ({type(exc).__name__}); {len(pending)} parts left, "
+                          f"{'retrying' if attempt < _WORKER_RETRIES else 'giving up'}", file=log, flush=True)
+            for pid in pending:
+                deaths = _WORKER_RETRIES + 1
+                outcome = {"status": "error", "seconds": 0.0, "error": f"not analysed: worker processes died {deaths} "
+                           f"time{'s' if deaths > 1 else ''} during the run; run again to retry"}
                 outcomes[pid] = {**outcome, "cached": False}
-                write_part(out, part_document(specs[pid], shas[pid], outcome, catalog.feeder))
                 bar.part(pid, outcome)
         finally:
             bar.close()

@@ -19,6 +19,7 @@ import badfiles as bf
 from analyzer.catalog import MESH_SUFFIXES, load_catalog, part_stem
 from analyzer.cli import main
 from analyzer.meshio import LIMIT_ENV
+from analyzer import pipeline
 from analyzer.pipeline import analyze_task, run_catalog
 from test_bad_inputs import HOSTILE_NAMES, REFUSED
 from test_pipeline import big_catalog, make_catalog, part_files
@@ -198,6 +199,39 @@ def test_a_huge_mesh_over_the_memory_limit_through_the_cli(tmp_path, capsys):
     assert "--memory-limit must be a positive number of MiB" in capsys.readouterr().err
 
 
+# -- a worker process killed -----------------------------------------------------------
+
+def worker_killer(task):
+    """Kills the loky worker supervising this analysis (its parent) when it analyses the
+    shallow wedge: always, or once if the file "mode" beside the catalog says "once"."""
+    here = Path(task["root"]).parent
+    if "shallow" in task["file"] and not ((here / "mode").read_text() == "once" and (here / "killed").exists()):
+        (here / "killed").write_text("x")
+        os.kill(os.getppid(), signal.SIGKILL)
+    return analyze_task(task)
+
+
+def test_a_killed_worker_process_is_replaced_and_its_parts_run_again(tmp_path, monkeypatch):
+    root = make_catalog(tmp_path / "cat")
+    run(root, tmp_path / "clean", jobs=1)
+    (tmp_path / "mode").write_text("once")  # a file, since loky workers outlive a run
+    once = run(root, tmp_path / "once", jobs=2, analyze=worker_killer)
+    assert (tmp_path / "killed").exists() and once.counts["error"] == 0
+    assert part_files(tmp_path / "once") == part_files(tmp_path / "clean")
+
+    (tmp_path / "mode").write_text("always")
+    monkeypatch.setattr(pipeline, "_WORKER_RETRIES", 0)  # one death, then give up
+    always = run(root, tmp_path / "always", jobs=2, analyze=worker_killer)
+    rows = {r["part"]: r for r in always.rows}
+    assert rows["wedges/shallow"]["error"] == "not analysed: worker processes died 1 time during the run; run again to retry"
+    clean = part_files(tmp_path / "clean")
+    for name, data in part_files(tmp_path / "always").items():
+        doc = json.loads(data)
+        assert data == clean[name] or doc["error"] == rows["wedges/shallow"]["error"], name
+    again = run(root, tmp_path / "always", jobs=1)  # not cached
+    assert again.computed == always.counts["error"] and part_files(tmp_path / "always") == clean
+
+
 # -- SIGKILL at random moments ---------------------------------------------------------
 
 def test_sigkill_at_random_moments_then_resume(tmp_path):
@@ -252,6 +286,7 @@ HOLDING_RUN = """
 import os, sys, time
 from pathlib import Path
 from analyzer.catalog import load_catalog
+from analyzer import pipeline
 from analyzer.pipeline import analyze_task, run_catalog
 started, go = Path(sys.argv[3]), Path(sys.argv[4])
 def waiting(task):
