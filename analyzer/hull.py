@@ -75,6 +75,13 @@ def hull_faces(
     merge_tol: facets whose planes are within this distance of each other, relative to
         the bounding-box diagonal, are one face (qhull's centrum pre-merge).
     """
+    return merge_facets(*qhull(vertices, coplanar_tol_deg, merge_tol))
+
+
+def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float = 1e-6):
+    """Qhull's merged hull of ``vertices`` as (hull, centre, size): qhull works on the
+    points centred at ``centre`` and divided by ``size`` (the bounding-box diagonal) so
+    that merge_tol is relative.  Tolerances as in ``hull_faces``."""
     pts = np.asarray(vertices, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
         raise GeometryError("fewer than 4 vertices: not a solid")
@@ -84,7 +91,6 @@ def hull_faces(
     size = float(np.linalg.norm(hi - lo))
     if not size > 0:
         raise GeometryError("all vertices coincide")
-    # Qhull works on centred, unit-size points so that merge_tol is relative.
     centre = (lo + hi) / 2.0
     unit = np.unique((pts - centre) / size, axis=0)
     options = f"Qt C-{merge_tol:.3g}"
@@ -96,10 +102,10 @@ def hull_faces(
         raise GeometryError(f"flat or degenerate part (no 3-D hull): {str(exc).splitlines()[0]}") from None
     if hull.volume < 1e-12:
         raise GeometryError("flat part: the hull has zero volume")
-    return _merge_facets(hull, centre, size)
+    return hull, centre, size
 
 
-def _merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
+def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     """Group qhull's triangles into faces (triangles of one merged facet share its plane)."""
     eq = hull.equations
     # Triangles of one merged facet carry identical hyperplanes; group by plane and then
