@@ -81,8 +81,9 @@ class SimConfig:
     mode: str = "gravity"
     friction: float = 50.0
     timestep: float = 0.001
-    ramp_s: float = 2.0       # gravity mode: whole ramp; table mode: fast part
-    slow_s: float = 30.0      # table mode: the last APPROACH_DEG degrees
+    ramp_s: float = 2.0       # gravity mode: the whole ramp
+    fast_s: float = 20.0      # table mode: up to APPROACH_DEG below the target
+    slow_s: float = 60.0      # table mode: the last APPROACH_DEG degrees
     hold_s: float = 6.0
     steps: int = 14           # bisection steps over [0, max_deg]
     max_deg: float = 89.0
@@ -105,21 +106,28 @@ class Measurement:
 def mjcf(prism: Prism, cfg: SimConfig) -> str:
     """The scene: the prism as a convex mesh with an explicit inertial frame at the COM."""
     verts = " ".join(f"{v:.17g}" for v in prism.vertices().ravel())
-    # A reasonable inertia: the uniform solid's, about its own centroid (quasi-static
-    # thresholds do not depend on it).
-    inertia = convex_mesh(prism.vertices()).moment_inertia
-    full = " ".join(f"{v:.17g}" for v in inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]] / convex_mesh(prism.vertices()).volume)
+    # A reasonable inertia: the uniform solid's of unit mass, about its own centroid
+    # (quasi-static thresholds do not depend on it).
+    solid = convex_mesh(prism.vertices())
+    inertia = solid.moment_inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]] / solid.volume
+    full = " ".join(f"{v:.17g}" for v in inertia)
     com = " ".join(f"{v:.17g}" for v in prism.com)
+    foot = " ".join(f"{v:.17g}" for v in prism.foot)
+    # Stiff contacts (time constant two steps) so the part barely sinks into the table.
     contact = f'friction="{cfg.friction} 0.005 0.0001" condim="3" solref="{2 * cfg.timestep} 1"'
     hinge = ""
     if cfg.mode == "table":
-        hinge = '<joint name="tilt" type="hinge" axis="1 0 0" armature="1e4"/>'
+        # Balanced on its hinge (inertial frame on the axis) so gravity does not swing
+        # it; a moderate inertia keeps the contact solver well conditioned.  Its axis is
+        # set per trial; its velocity is prescribed every step.
+        hinge = ('<joint name="tilt" type="hinge" axis="1 0 0" armature="1e4"/>'
+                 '<inertial pos="0 0 0" mass="100" diaginertia="1e5 1e5 1e5"/>')
     return f"""<mujoco model="tilting-table">
   <option timestep="{cfg.timestep}" cone="elliptic" impratio="10" noslip_iterations="30" gravity="0 0 -{G}"/>
   <asset><mesh name="prism" vertex="{verts}"/></asset>
   <worldbody>
-    <body name="table">{hinge}
-      <geom name="table" type="box" size="50 50 1" pos="0 0 -1" mass="100" {contact}/>
+    <body name="table" pos="{foot} 0">{hinge}
+      <geom name="table" type="box" size="50 50 1" pos="0 0 -1" {contact}/>
     </body>
     <body name="part"><freejoint/>
       <inertial pos="{com}" mass="1" fullinertia="{full}"/>
@@ -143,15 +151,9 @@ class TiltSim:
         self.bottom = prism.vertices()[:3]  # in the part's body frame
 
     def _place_table(self, direction: np.ndarray):
-        """Table mode: the hinge through the COM's foot, its axis z x d, so that a
+        """Table mode: the hinge (through the COM's foot) gets the axis z x d, so that a
         positive hinge angle sends d downhill."""
-        self.model.body_pos[self.table] = [*self.prism.foot, 0.0]
-        self.model.body_ipos[self.table] = 0.0
-        self.model.body_quat[self.table] = [1, 0, 0, 0]
-        axis = np.array([-direction[1], direction[0], 0.0])
-        self.model.jnt_axis[self.model.joint("tilt").id] = axis
-        # The table geom is placed in the hinge's frame, centred under the foot.
-        self.model.geom_pos[self.model.geom("table").id] = [0, 0, -1]
+        self.model.jnt_axis[self.model.joint("tilt").id] = [-direction[1], direction[0], 0.0]
 
     def _relative(self) -> tuple:
         """(rotation of the part relative to the table in degrees, heights of the bottom
@@ -185,7 +187,7 @@ class TiltSim:
         phases = [(target, cfg.ramp_s)]
         if cfg.mode == "table":
             split = max(0.0, target - math.radians(APPROACH_DEG))
-            phases = [(split, cfg.ramp_s), (target, cfg.slow_s)]
+            phases = [(split, cfg.fast_s), (target, cfg.slow_s)]
         start = 0.0
         for end, duration in phases:
             n = max(1, round(duration / dt))
