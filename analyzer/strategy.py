@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .classes import ClassHierarchy, forward_projection
+from .classes import ClassHierarchy, project_bits
 from .cover import SetCover, from_bits, to_bits
 from .spectrum import Spectrum
 
@@ -65,8 +65,7 @@ class Planner:
     # -- ground truth -------------------------------------------------------------
     def wobble(self, belief: int, k: int) -> int:
         """Belief after a wobble at action k and settling flat (forward projection)."""
-        reached = forward_projection(self.hier, k, from_bits(belief))
-        return to_bits(reached) & self.resting
+        return project_bits(self.hier, k, belief) & self.resting
 
     def apply(self, initial: int, actions) -> int:
         """Outcome of executing ``actions`` from ``initial`` (simulated, not inferred)."""
@@ -131,56 +130,70 @@ class Planner:
         return sorted(levels, reverse=True), exact
 
     def _shortest_general(self, initial: int, target: int):
-        """Rise (breadth first, dominated beliefs pruned) then fall (set cover)."""
+        """Rise breadth first, completing every rising prefix with a falling set cover
+        (Fact 1); stop rising once no longer prefix can tie the best strategy found."""
         budget = [self.budget]
-        best = self._canonical_fallback(initial, target)
-        if best is None:
-            return None
-        best_len = len(best)
         exact = True
-        frontier = [((), 0, initial, np.pi / 2)]
-        kept: dict[int, list[tuple]] = {}
-        results = []
-        for rise_len in range(1, best_len + 1):
+        best, best_len, best_w = None, None, -1.0
+
+        def complete(path, level, belief, window):
+            nonlocal best, best_len, best_w, exact
+            room = None if best_len is None else best_len - len(path)
+            universe = belief & ~target
+            if (room is not None and room < 0) or (universe and (level <= 1 or room == 0)):
+                return
+            budget[0] -= 1
+            sets = [(L, universe & ~self.R[L]) for L in range(1, level)] if universe else []
+            cover = SetCover(universe, sets, self.width, max(budget[0], 0), max_size=room)
+            found = cover.solve()
+            budget[0] = cover.budget
+            exact &= not cover.exhausted
+            if found is None:
+                return
+            levels = sorted(found[0], reverse=True)
+            w = min([window] + [float(self.width[L]) for L in levels])
+            if best_len is None or len(path) + len(levels) < best_len or (
+                    len(path) + len(levels) == best_len and w > best_w):
+                best, best_len, best_w = path + tuple(levels), len(path) + len(levels), w
+
+        # stair[c]: the belief after A_1..A_c, the smallest any rise ending at c can leave
+        # (Lemma 1), so a rise to c can only meet the target directly if stair[c] does.
+        stair, belief = [initial], initial
+        for c in range(1, self.m + 1):
+            belief = self.wobble(belief, c)
+            stair.append(belief)
+        frontier = [((), 0, initial, float(np.pi / 2))]
+        seen: dict[tuple, float] = {}
+        rise_len = 0
+        while frontier and (best_len is None or rise_len < best_len):
+            rise_len += 1
+            last = best_len is not None and rise_len == best_len  # no room left to fall
             nxt = []
             for path, level, belief, window in frontier:
                 for c in range(level + 1, self.m + 1):
-                    budget[0] -= 1
-                    if budget[0] < 0:
-                        exact = False
+                    if last and stair[c] & ~target:
+                        continue
+                    if budget[0] <= 0:
                         break
+                    budget[0] -= 1
                     b = self.wobble(belief, c)
                     w = min(window, float(self.width[c]))
-                    # Pruned if another rise reached a subset here, no longer and no narrower:
-                    # every completion of this one is matched by a completion of that one.
-                    if any(k & ~b == 0 and kw >= w for k, kw in kept.get(c, ())):
+                    # The same belief at the same level, reached as fast with no narrower
+                    # window, has the same completions: drop this one.
+                    if seen.get((c, b), -1.0) >= w:
                         continue
-                    kept.setdefault(c, []).append((b, w))
+                    seen[c, b] = w
                     nxt.append((path + (c,), c, b, w))
-            for path, level, belief, _ in nxt:
-                room = best_len - len(path)
-                if room < 0:
-                    continue
-                universe = belief & ~target
-                sets = [(L, universe & ~self.R[L]) for L in range(1, level)]
-                cover = SetCover(universe, sets, self.width, budget[0], max_size=room)
-                found = cover.solve()
-                budget[0] = cover.budget
-                if cover.exhausted:
-                    exact = False
-                if found is not None:
-                    levels, _ = found
-                    results.append(path + tuple(sorted(levels, reverse=True)))
-            if results:
-                shortest = min(len(r) for r in results)
-                pick = max((r for r in results if len(r) == shortest),
-                           key=lambda r: (min(self.width[list(r)]), tuple(-a for a in r)))
-                best, best_len = pick, shortest
-                if shortest <= rise_len:
-                    break
+                    complete(path + (c,), c, b, w)
             frontier = nxt
-            if not frontier or budget[0] < 0:
+            if budget[0] <= 0:
+                exact = False
                 break
+        if best is None:
+            if exact:
+                return None
+            fallback = self._canonical_fallback(initial, target)
+            return None if fallback is None else (fallback, False)
         return best, exact
 
     def _canonical_fallback(self, initial: int, target: int):
