@@ -34,7 +34,8 @@ class PlanParams:
                       one level of the spectrum.
     stable_tol:       the centre of mass's foot within this distance (relative to the
                       part size) of a face's boundary counts as on it (stable, angle 0).
-    budget:           search steps allowed for the exact shortest-strategy search.
+    budget:           search steps for the exact shortest-strategy searches of one part
+                      (shared out over its minimal outcomes and target, each at least a tenth).
     """
 
     model: str = "physical"
@@ -167,9 +168,13 @@ def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initi
             raise ValueError(f"initial faces {bad or init} are not resting faces of the part")
         init_bits = to_bits(init)
 
+    # The budget is the part's: shared out over its searches (each gets at least a tenth),
+    # so a part with many minimal outcomes stays bounded.
+    minimal = planner.minimal_outcomes(init_bits)
+    share = max(params.budget // max(len(minimal) + (target is not None), 1), params.budget // 10)
     outcomes = []
-    for o in planner.minimal_outcomes(init_bits):
-        s = planner.shortest(init_bits, o)
+    for o in minimal:
+        s = planner.shortest(init_bits, o, share)
         if s is not None:
             outcomes.append(s)
     orientable = tuple((s.outcome[0], s) for s in outcomes if len(s.outcome) == 1)
@@ -179,7 +184,7 @@ def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initi
         if isinstance(target, str):
             target = Target.parse(target)
         tfaces = target.resolve(faces, resting)
-        strat = planner.shortest(init_bits, to_bits(tfaces)) if tfaces else None
+        strat = planner.shortest(init_bits, to_bits(tfaces), share) if tfaces else None
         target_result = TargetResult(faces=tfaces, strategy=strat)
         if not tfaces:
             warnings.append("no resting face matches the target")

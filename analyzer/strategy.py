@@ -60,7 +60,12 @@ class Planner:
         self.resting = to_bits(hier.recurrent[0])
         # R[k]: resting faces in a recurrent class of G_k.
         self.R = [to_bits(hier.recurrent[k] & hier.recurrent[0]) for k in range(self.m + 1)]
-        self.budget = budget
+        # below[c]: resting faces recurrent at every level under c (what falling can keep).
+        self.below = [self.resting]
+        for k in range(1, self.m + 1):
+            self.below.append(self.below[-1] & (self.R[k - 1] if k > 1 else self.resting))
+        self._belief_memo: dict = {}
+        self.budget = budget  # search steps per call of shortest(), unless it is given one
 
     # -- ground truth -------------------------------------------------------------
     def wobble(self, belief: int, k: int) -> int:
@@ -90,27 +95,24 @@ class Planner:
         By Lemmas 1-3 the smallest outcome with top level j is that of the canonical
         strategy up to j and all the way down; we take the minimal ones among those.
         """
-        candidates = {initial}
-        below = self.resting  # intersection of R_L for L < j
-        belief = initial
         full = initial == self.resting
-        for j in range(1, self.m + 1):
-            belief = self.R[j] if full else self.wobble(belief, j)
-            candidates.add(belief & below)
-            below &= self.R[j]
+        stair = self.R if full else self._beliefs(initial, staircase=True)
+        candidates = {initial} | {stair[j] & self.below[j] for j in range(1, self.m + 1)}
         minimal = [c for c in candidates if c and not any(o != c and o & c == o for o in candidates)]
         return sorted(minimal, key=from_bits)
 
     # -- shortest strategies ------------------------------------------------------
-    def shortest(self, initial: int, target: int) -> Strategy | None:
+    def shortest(self, initial: int, target: int, budget: int | None = None) -> Strategy | None:
         """A strategy with the fewest wobbles whose outcome lies inside ``target``; among
-        those, one whose narrowest window is widest.  None if no strategy reaches it."""
+        those, one whose narrowest window is widest.  None if no strategy reaches it.
+        ``budget``: search steps for this call (default: the planner's)."""
+        budget = self.budget if budget is None else budget
         if initial & ~target == 0:
             return self.strategy(initial, (), exact=True)
         if initial == self.resting:
-            found = self._shortest_from_all(target)
+            found = self._shortest_from_all(target, budget)
         else:
-            found = self._shortest_general(initial, target)
+            found = self._shortest_general(initial, target, budget)
         if found is None:
             return None
         actions, exact = found
@@ -119,22 +121,26 @@ class Planner:
             raise AssertionError(f"internal error: strategy {actions} misses the target {from_bits(target)}")
         return result
 
-    def _shortest_from_all(self, target: int):
+    def _shortest_from_all(self, target: int, budget: int):
         universe = self.resting & ~target
         sets = [(L, universe & ~self.R[L]) for L in range(1, self.m + 1)]
-        cover = SetCover(universe, sets, self.width, self.budget)
+        cover = SetCover(universe, sets, self.width, budget)
         found = cover.solve()
         if found is None:
             return None
         levels, exact = found
         return sorted(levels, reverse=True), exact
 
-    def _shortest_general(self, initial: int, target: int):
+    def _shortest_general(self, initial: int, target: int, budget: int):
         """Rise breadth first, completing every rising prefix with a falling set cover
         (Fact 1); stop rising once no longer prefix can tie the best strategy found."""
-        budget = [self.budget]
+        budget = [budget]
         exact = True
         best, best_len, best_w = None, None, -1.0
+        seed = self._single_rise_greedy(initial, target) or self._double_rise_greedy(initial, target)
+        if seed is not None:
+            best, best_len = seed, len(seed)
+            best_w = float(min(self.width[list(seed)]))
 
         def complete(path, level, belief, window):
             nonlocal best, best_len, best_w, exact
@@ -156,12 +162,7 @@ class Planner:
                     len(path) + len(levels) == best_len and w > best_w):
                 best, best_len, best_w = path + tuple(levels), len(path) + len(levels), w
 
-        # stair[c]: the belief after A_1..A_c, the smallest any rise ending at c can leave
-        # (Lemma 1), so a rise to c can only meet the target directly if stair[c] does.
-        stair, belief = [initial], initial
-        for c in range(1, self.m + 1):
-            belief = self.wobble(belief, c)
-            stair.append(belief)
+        stair = self._beliefs(initial, staircase=True)
         frontier = [((), 0, initial, float(np.pi / 2))]
         seen: dict[tuple, float] = {}
         rise_len = 0
@@ -195,6 +196,57 @@ class Planner:
             fallback = self._canonical_fallback(initial, target)
             return None if fallback is None else (fallback, False)
         return best, exact
+
+    def _beliefs(self, initial: int, staircase: bool) -> list[int]:
+        """Per level c: the belief after one wobble at c, or (staircase) after A_1..A_c,
+        the smallest any rise ending at c can leave (Lemma 1).  Remembered per initial set."""
+        key = (initial, staircase)
+        if key not in self._belief_memo:
+            out, belief = [initial], initial
+            for c in range(1, self.m + 1):
+                belief = self.wobble(belief if staircase else initial, c)
+                out.append(belief)
+            self._belief_memo[key] = out
+        return self._belief_memo[key]
+
+    def _greedy_falls(self, left: int, top: int) -> tuple:
+        """Falling levels below ``top`` that filter the faces ``left`` out, chosen greedily
+        (the caller has checked that every lower level together does)."""
+        falls = []
+        while left:
+            L = max(range(1, top), key=lambda L: ((left & ~self.R[L]).bit_count(), self.width[L], L))
+            falls.append(L)
+            left &= self.R[L]
+        return tuple(sorted(falls, reverse=True))
+
+    def _pick(self, candidates):
+        """The shortest candidate strategy, widest narrowest window on ties (or None)."""
+        key = lambda c: (len(c), -float(min(self.width[list(c)])), c)
+        return min(candidates, key=key, default=None)
+
+    def _single_rise_greedy(self, initial: int, target: int):
+        """A first answer: one wobble up, then a greedy falling cover (None if no single
+        rise can reach the target)."""
+        once = self._beliefs(initial, staircase=False)
+        return self._pick(
+            (c,) + self._greedy_falls(once[c] & ~target, c)
+            for c in range(1, self.m + 1)
+            if not once[c] & ~target & self.below[c]  # falling can remove what is left
+        )
+
+    def _double_rise_greedy(self, initial: int, target: int, tops: int = 16):
+        """A first answer when one rise is not enough: two rises a < c, then greedy falls,
+        for the lowest few tops c that the staircase shows can work at all."""
+        stair = self._beliefs(initial, staircase=True)
+        once = self._beliefs(initial, staircase=False)
+        feasible = [c for c in range(2, self.m + 1) if not stair[c] & ~target & self.below[c]][:tops]
+        cands = []
+        for c in feasible:
+            for a in range(1, c):
+                left = self.wobble(once[a], c) & ~target
+                if not left & self.below[c]:
+                    cands.append((a, c) + self._greedy_falls(left, c))
+        return self._pick(cands)
 
     def _canonical_fallback(self, initial: int, target: int):
         """The shortest canonical strategy to the target with no-op wobbles dropped."""
