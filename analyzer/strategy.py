@@ -146,8 +146,8 @@ class Planner:
             nonlocal best, best_len, best_w, exact
             room = None if best_len is None else best_len - len(path)
             universe = belief & ~target
-            if (room is not None and room < 0) or (universe and (level <= 1 or room == 0)):
-                return
+            if (room is not None and room < 0) or (universe and (universe & self.below[level] or room == 0)):
+                return  # too long, or some unwanted face survives every lower wobble
             budget[0] -= 1
             sets = [(L, universe & ~self.R[L]) for L in range(1, level)] if universe else []
             cover = SetCover(universe, sets, self.width, max(budget[0], 0), max_size=room)
@@ -163,6 +163,10 @@ class Planner:
                 best, best_len, best_w = path + tuple(levels), len(path) + len(levels), w
 
         stair = self._beliefs(initial, staircase=True)
+        # A rise can only help if it can still end at a top from which the staircase (the
+        # smallest belief there) falls into the target.
+        tops = [c for c in range(1, self.m + 1) if not stair[c] & ~target & self.below[c]]
+        highest_top = tops[-1] if tops else 0
         frontier = [((), 0, initial, float(np.pi / 2))]
         seen: dict[tuple, float] = {}
         rise_len = 0
@@ -171,7 +175,7 @@ class Planner:
             last = best_len is not None and rise_len == best_len  # no room left to fall
             nxt = []
             for path, level, belief, window in frontier:
-                for c in range(level + 1, self.m + 1):
+                for c in range(level + 1, highest_top + 1):
                     if last and stair[c] & ~target:
                         continue
                     if budget[0] <= 0:
