@@ -5,25 +5,40 @@ Works from the folder's files alone (run.json, summary.csv, parts/*.json; see
 docs/reports.md), so ``analyzer report OUT`` re-renders without re-analysing.  Part
 pages are rendered in parallel with joblib; each worker reuses its own matplotlib
 figures (Agg canvases, no pyplot state).
+
+Re-rendering is incremental.  A part's page, figures and booklet pages depend only on
+its document's bytes and its summary row's id and path, so each part gets a stamp,
+``assets/<json path>.key``, holding a hash of those inputs and the files made from
+them.  A part whose stamp matches (and whose files exist) is skipped; otherwise its
+stamp is removed first and written back last, so a render killed half-way leaves no
+stamp vouching for half-written files.  Skipped or not, every file ends up with the
+bytes a from-scratch render writes.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import shutil
 import tempfile
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from joblib import Parallel, delayed
 
-from .booklet import assemble, pages_for, pdf_pages, write_summary
+from .. import __version__
+from .booklet import Booklet, assemble, pages_for, summary_text, write_summary
 from .html import render_index, render_part
-from .model import load_part, load_run
+from .model import Row, load_part, load_run
 from .sheets import Sheets
 
 PDF_CHOICES = ("all", "flagged", "none")
 #: Parts per worker task: enough to amortise building a worker's figures, small enough
-#: to balance; fixed (not derived from ``jobs``) so the booklet is the same for any jobs.
+#: to balance.
 CHUNK = 10
+#: Version of the pages' and figures' layout, part of every stamp: change it whenever
+#: the report's look changes, so that pages cached by an older layout are redrawn.
+LAYOUT = "2"
+ASSETS = "assets"
 
 __all__ = ["PDF_CHOICES", "pages_for", "render_reports"]
 
@@ -35,33 +50,103 @@ def write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _render_chunk(out: Path, rows: list, in_pdf: list, chunk_pdf: Path | None) -> list:
-    """Render the pages and images of some parts, and the booklet pages of those with
-    ``in_pdf`` into ``chunk_pdf``; returns (page, [images]) per part."""
-    sheets = Sheets()
-    written = []
-    pdf = pdf_pages(chunk_pdf) if chunk_pdf is not None else None
+def write_if_changed(path: Path, text: str) -> bool:
+    """Write ``text`` atomically unless ``path`` already holds exactly it; True if written."""
     try:
-        for row, booklet in zip(rows, in_pdf):
-            view = load_part(out, row)
-            page = out / row.page
-            images = sheets.part_images(view, page.parent) if view.ok else {}
-            write_text(page, render_part(view, images))
-            written.append((page, [page.parent / name for name in images.values()]))
-            if booklet:
-                sheets.part_pages(view, pdf)
-    finally:
-        if pdf is not None:
-            pdf.close()
-    return written
+        if path.read_bytes() == text.encode("utf-8"):
+            return False
+    except FileNotFoundError:
+        pass
+    write_text(path, text)
+    return True
+
+
+def digest(*pieces) -> str:
+    """sha256 of the pieces (str or bytes), each length-prefixed so none can run into the next."""
+    h = hashlib.sha256()
+    for p in pieces:
+        b = p.encode("utf-8") if isinstance(p, str) else p
+        h.update(len(b).to_bytes(8, "little") + b)
+    return h.hexdigest()
+
+
+def _stamp_path(out: Path, row: Row) -> Path:
+    return out / ASSETS / PurePosixPath(row.json).with_suffix(".key")
+
+
+def _read_stamp(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (FileNotFoundError, ValueError):
+        return None
+
+
+def _current(out: Path, stamp: dict | None, key: str) -> bool:
+    """Does the stamp vouch for this key, with every file it lists present?"""
+    return (stamp is not None and stamp.get("key") == key
+            and all((out / f).is_file() for f in [stamp["page"], *stamp["images"].values()]))
+
+
+def _has_pdf(out: Path, stamp: dict) -> bool:
+    return stamp["pdf"] is not None and (out / stamp["pdf"]).is_file()
+
+
+def _render_part(out: Path, row: Row, key: str, stamp: dict | None, booklet: bool, sheets, pages) -> dict:
+    """(Re)write what is missing or stale of one part; returns its new stamp."""
+    view = load_part(out, row)
+    path = _stamp_path(out, row)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not _current(out, stamp, key):
+        path.unlink(missing_ok=True)
+        page = out / row.page
+        images = sheets().part_images(view, page.parent) if view.ok else {}
+        write_text(page, render_part(view, images))
+        folder = PurePosixPath(row.page).parent
+        stamp = {"key": key, "page": row.page, "images": {k: str(folder / n) for k, n in images.items()}, "pdf": None}
+    if booklet and not _has_pdf(out, stamp):
+        pdf = PurePosixPath(ASSETS) / PurePosixPath(row.json).with_suffix(".pdf")
+        pages().write_part(view, {k: out / f for k, f in stamp["images"].items()}, out / pdf)
+        stamp = {**stamp, "pdf": str(pdf)}
+    write_text(path, json.dumps(stamp, sort_keys=True) + "\n")
+    return stamp
+
+
+def _render_chunk(out: Path, tasks: list) -> list:
+    """Render the parts of ``tasks`` [(row, key, old stamp, in booklet)]; their new stamps.
+    The figures are built on first use only (a chunk may need no booklet pages)."""
+    made = {}
+
+    def lazy(cls):
+        def get():
+            if cls not in made:
+                made[cls] = cls()
+            return made[cls]
+        return get
+
+    return [_render_part(out, *t, lazy(Sheets), lazy(Booklet)) for t in tasks]
+
+
+def _remove_stale(out: Path, keep: set) -> None:
+    """Files of parts no longer in the summary, found through their stamps."""
+    for path in (out / ASSETS).rglob("*.key"):
+        if path in keep:
+            continue
+        stamp = _read_stamp(path) or {}
+        for f in [stamp.get("page"), *(stamp.get("images") or {}).values(), stamp.get("pdf")]:
+            if f:
+                (out / f).unlink(missing_ok=True)
+        path.unlink(missing_ok=True)
 
 
 def render_reports(out_dir, jobs: int = 1, pdf: str = "all") -> dict:
-    """Render the reports of the results folder ``out_dir``.
+    """Render the reports of the results folder ``out_dir``, redrawing only the parts
+    whose documents changed (see the module docstring).
 
     jobs: worker processes (joblib; -1 = all cores).
     pdf:  "all" (every part), "flagged" (flagged and failed parts only) or "none".
-    Returns {"index": Path, "parts": [Path], "images": [Path], "pdf": Path | None}.
+    Returns {"index": Path, "parts": [Path], "images": [Path], "pdf": Path | None,
+    "rendered": [Path]}: every part page and image of the report, and the part pages
+    that this call (re)wrote.
     """
     if pdf not in PDF_CHOICES:
         raise ValueError(f"pdf must be one of {', '.join(PDF_CHOICES)}, got {pdf!r}")
@@ -69,22 +154,37 @@ def render_reports(out_dir, jobs: int = 1, pdf: str = "all") -> dict:
     run = load_run(out)
     rows = list(run.rows)
     in_pdf = [pdf == "all" or (pdf == "flagged" and r.flagged) for r in rows]
-    tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
-    try:
-        tasks = []
-        for i in range(0, len(rows), CHUNK):
-            chunk_pdf = tmp / f"chunk-{i:07d}.pdf" if any(in_pdf[i:i + CHUNK]) else None
-            tasks.append((rows[i:i + CHUNK], in_pdf[i:i + CHUNK], chunk_pdf))
-        results = Parallel(n_jobs=jobs)(delayed(_render_chunk)(out, *t) for t in tasks)
-        booklet = None
-        if pdf != "none":
-            chosen = [r for r, b in zip(rows, in_pdf) if b]
-            parts = [write_summary(run, chosen, tmp / "summary.pdf")] + [t[2] for t in tasks if t[2] is not None]
-            booklet = assemble(parts, out / "report.pdf", f"Design review: {run.run.get('catalog', '')}")
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    pages = [page for chunk in results for page, _ in chunk]
-    images = [img for chunk in results for _, imgs in chunk for img in imgs]
+    keys = [digest(LAYOUT, __version__, r.part, r.json, (out / r.json).read_bytes()) for r in rows]
+    stamps = [_read_stamp(_stamp_path(out, r)) for r in rows]
+    todo = [i for i, (k, s, b) in enumerate(zip(keys, stamps, in_pdf))
+            if not _current(out, s, k) or (b and not _has_pdf(out, s))]
+    chunks = [[(rows[i], keys[i], stamps[i], in_pdf[i]) for i in todo[j:j + CHUNK]] for j in range(0, len(todo), CHUNK)]
+    if chunks:
+        n_jobs = jobs if len(chunks) > 1 else 1
+        done = Parallel(n_jobs=n_jobs)(delayed(_render_chunk)(out, c) for c in chunks)
+        for i, stamp in zip(todo, (s for chunk in done for s in chunk)):
+            stamps[i] = stamp
+    _remove_stale(out, {_stamp_path(out, r) for r in rows})
+
+    booklet = None
+    if pdf != "none":
+        chosen = [(r, k, s) for r, k, s, b in zip(rows, keys, stamps, in_pdf) if b]
+        title = f"Design review: {run.run.get('catalog', '')}"
+        text = summary_text(run, [r for r, _, _ in chosen])
+        key = digest(LAYOUT, __version__, title, text, *(k for _, k, _ in chosen)) + "\n"
+        booklet = out / "report.pdf"
+        key_path = out / ASSETS / "report.key"
+        if not booklet.is_file() or not key_path.is_file() or key_path.read_text(encoding="utf-8") != key:
+            key_path.unlink(missing_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
+            try:
+                summary = write_summary(run, [r for r, _, _ in chosen], tmp / "summary.pdf")
+                assemble([summary] + [out / s["pdf"] for _, _, s in chosen], booklet, title)
+            finally:
+                shutil.rmtree(tmp, ignore_errors=True)
+            write_text(key_path, key)
     index = out / "index.html"
-    write_text(index, render_index(run, booklet.name if booklet else None))
-    return {"index": index, "parts": pages, "images": images, "pdf": booklet}
+    write_if_changed(index, render_index(run, booklet.name if booklet else None))
+    return {"index": index, "parts": [out / s["page"] for s in stamps],
+            "images": [out / f for s in stamps for f in s["images"].values()], "pdf": booklet,
+            "rendered": [out / rows[i].page for i in todo if stamps[i] is not None]}

@@ -1,24 +1,35 @@
 """The PDF design-review booklet: a summary page, then two pages per analysed part (one
-per failed part), drawn with matplotlib's multi-page PDF backend.
+per failed part), with matplotlib's multi-page PDF backend.
 
-Workers draw the pages of their chunk of parts into a chunk PDF (``write_chunk``);
-``assemble`` puts the summary page and the chunks together in order with pypdf.
+The part pages show the very PNG figures of the part's HTML page (drawn once, read back
+from disk) beside vector text: drawing the figures a second time as PDF vectors cost
+more than drawing them at all.  Each part's pages are a small PDF of their own (cached
+beside the report, see ``analyzer.report``); ``assemble`` joins the summary page and
+the parts' PDFs in order with pypdf.
 """
 from __future__ import annotations
 
 import os
+import textwrap
 from pathlib import Path
 
+import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
+from PIL import Image
 from pypdf import PdfWriter
 
-from .model import RunView
-from .sheets import A4, clip, new_figure, page_header, set_header
+from . import figures as fg
+from .model import PartView, RunView
+from .sheets import clip, new_figure
 
+A4 = (8.27, 11.69)
 #: Fixed metadata (no creation date) so the same results give the same pages.
 METADATA = {"Creator": "analyzer", "Producer": "analyzer (matplotlib, pypdf)", "CreationDate": None}
 #: Parts listed on the summary page; the rest are in index.html.
 SUMMARY_ROWS = 60
+#: Figure slots of the part pages, (left, bottom, width, height) in page fractions.
+VIEWS_SLOT, SPECTRUM_SLOT = (0.04, 0.64, 0.92, 0.27), (0.04, 0.355, 0.92, 0.28)
+CLASSES_SLOT, GRAPHS_SLOT = (0.04, 0.375, 0.92, 0.535), (0.04, 0.215, 0.92, 0.15)
 
 
 def pages_for(rows) -> int:
@@ -28,6 +39,17 @@ def pages_for(rows) -> int:
 
 def pdf_pages(path: Path) -> PdfPages:
     return PdfPages(path, metadata=METADATA)
+
+
+def page_header(fig) -> tuple:
+    """The title and subtitle Text objects of a booklet page (filled by ``set_header``)."""
+    return (fig.text(0.05, 0.965, "", fontsize=13, fontweight="bold", va="top"),
+            fig.text(0.05, 0.94, "", fontsize=8, va="top", color="0.25"))
+
+
+def set_header(head: tuple, title: str, subtitle: str) -> None:
+    head[0].set_text(clip(title, 80))
+    head[1].set_text(clip(subtitle, 130))
 
 
 def _n(x) -> str:
@@ -78,3 +100,113 @@ def assemble(parts: list, path: Path, title: str) -> Path:
         writer.write(fh)
     os.replace(tmp, path)
     return path
+
+
+class _Slot:
+    """An axes showing one PNG figure, scaled to fit its slot, unresampled in the PDF."""
+
+    def __init__(self, fig, rect):
+        self.ax = fig.add_axes(rect)
+        self.ax.set_axis_off()
+        self.ax.set_anchor("N")
+        self.image = self.ax.imshow(np.zeros((1, 1), dtype=np.uint8), cmap="gray", vmin=0, vmax=255,
+                                    interpolation="none")
+
+    def show(self, png: Path | None) -> None:
+        self.ax.set_visible(png is not None)
+        if png is None:
+            return
+        with Image.open(png) as im:
+            data = np.asarray(im.convert("L"))
+        h, w = data.shape
+        self.image.set_data(data)
+        self.image.set_extent((-0.5, w - 0.5, h - 0.5, -0.5))
+        self.ax.set_xlim(-0.5, w - 0.5)
+        self.ax.set_ylim(h - 0.5, -0.5)
+
+
+class Booklet:
+    """Reusable page figures for the parts' booklet pages (``write_part``)."""
+
+    def __init__(self):
+        self.page1 = new_figure(A4)
+        self.head1 = page_header(self.page1)
+        self.views, self.spectrum = _Slot(self.page1, VIEWS_SLOT), _Slot(self.page1, SPECTRUM_SLOT)
+        self.text1 = self.page1.text(0.05, 0.34, "", fontsize=7.5, family="monospace", va="top")
+        self.page2 = new_figure(A4)
+        self.head2 = page_header(self.page2)
+        self.classes, self.graphs = _Slot(self.page2, CLASSES_SLOT), _Slot(self.page2, GRAPHS_SLOT)
+        self.text2 = self.page2.text(0.05, 0.2, "", fontsize=7.5, family="monospace", va="top")
+        self.text_page = new_figure(A4)
+        self.text_head = page_header(self.text_page)
+        self.text_body = self.text_page.text(0.05, 0.9, "", fontsize=9, va="top")
+
+    def write_part(self, view: PartView, images: dict, path: Path) -> int:
+        """Write the part's booklet pages to the PDF ``path`` (atomically) from its PNG
+        figures ``images`` ({kind: Path}); returns the number of pages."""
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with pdf_pages(tmp) as pdf:
+            pages = self._draw(view, images, pdf)
+        os.replace(tmp, path)
+        return pages
+
+    def _draw(self, view: PartView, images: dict, pdf) -> int:
+        if not view.ok:
+            set_header(self.text_head, view.row.part, "analysis failed")
+            src = (view.doc.get("source") or {}).get("file", "")
+            self.text_body.set_text("Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
+                                    + f"\n\nSource file: {src}")
+            pdf.savefig(self.text_page)
+            return 1
+        set_header(self.head1, view.row.part, _subtitle(view))
+        self.views.show(images["views"])
+        self.spectrum.show(images["spectrum"])
+        self.text1.set_text(_operator_text(view))
+        pdf.savefig(self.page1)
+        graphs = images.get("graphs")
+        set_header(self.head2, view.row.part, "class diagram, transition graphs, orientable faces"
+                   if graphs else "class diagram, orientable faces")
+        self.classes.show(images["classes"])
+        self.graphs.show(graphs)
+        self.text2.set_text(_orientable_text(view))
+        pdf.savefig(self.page2)
+        return 2
+
+
+def _subtitle(view: PartView) -> str:
+    flags = ", ".join(f["code"] for f in view.doc.get("flags", [])) or "no flags"
+    best = (f"best: {len(view.steps)} wobble(s) to {fg.faces_label(view.final)}" if view.best is not None
+            else "no strategy")
+    return f"{view.n} hull faces, {int(view.stable.sum())} resting; {best}; {flags}"
+
+
+def _operator_text(view: PartView) -> str:
+    lines = [f"Strategy for the operator ({view.best_reason})", "",
+             f"{'step':>4}  {'set tilt to':>11}  {'window (deg)':>17}  part then rests on one of",
+             f"{'0':>4}  {'0° (flat)':>11}  {'':>17}  {fg.faces_label(view.doc['initial'], 12)}"]
+    for st in view.steps:
+        lines.append(f"{st.number:>4}  {st.tilt:>10.2f}°  {st.lo:>7.2f} – {st.hi:>6.2f}  {fg.faces_label(st.after, 12)}")
+    if view.best is None:
+        lines.append("no strategy found")
+    flags = view.doc.get("flags", [])
+    lines += ["", "Flags:" if flags else "Flags: none"]
+    for f in flags[:8]:
+        lines += textwrap.wrap(f"{f['code']}: {f['reason']}", 110, initial_indent="  ", subsequent_indent="    ")[:3]
+    notes = view.doc.get("notes")
+    if notes:
+        lines += [""] + textwrap.wrap("Notes: " + str(notes), 110)[:4]
+    return "\n".join(lines)
+
+
+def _orientable_text(view: PartView) -> str:
+    rows = view.doc.get("orientable_faces", [])
+    lines = [f"Orientable faces ({len(rows)}): shortest strategy to each", ""]
+    for o in rows[:14]:
+        steps = ", ".join(f"{t:.2f}°" for t in o["tilts_deg"]) or "none"
+        lines.append(f"  face {o['face']:>4}: {o['length']} wobble(s), tilts {steps}; "
+                     f"narrowest window {o['min_window_deg']:.2f}°")
+    if len(rows) > 14:
+        lines.append(f"  … and {len(rows) - 14} more (see the part page)")
+    if not rows:
+        lines.append("  none: no strategy leaves the part on a single face")
+    return "\n".join(lines)

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.patches import FancyArrowPatch, Patch, Polygon
 from matplotlib.lines import Line2D
+from matplotlib.transforms import ScaledTranslation
 
 from .model import PartView
 
@@ -60,13 +61,28 @@ def wipe(ax) -> None:
             artist.remove()
 
 
+def title(ax, text: str, size: float = 8) -> None:
+    """Set the axes title at a fixed height: an explicit ``y`` spares matplotlib
+    measuring every tick label to place it, on every draw."""
+    ax.set_title(text, fontsize=size, y=1.0, pad=4)
+
+
+def fixed_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float) -> None:
+    """Axis labels at fixed offsets (points) from the axes, for the same reason as ``title``."""
+    fig = ax.figure
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.xaxis.set_label_coords(0.5, 0, transform=ax.transAxes + ScaledTranslation(0, -below_pt / 72, fig.dpi_scale_trans))
+    ax.yaxis.set_label_coords(0, 0.5, transform=ax.transAxes + ScaledTranslation(-left_pt / 72, 0, fig.dpi_scale_trans))
+
+
 def setup_picture(ax) -> None:
     """Axes for a render or a graph: equal scale, no axis (the pictures have no units)."""
     ax.set_aspect("equal")
     ax.set_axis_off()
 
 
-def draw_part(ax, view: PartView, elev: float, azim: float, title: str, rest_on: int | None = None,
+def draw_part(ax, view: PartView, elev: float, azim: float, title_text: str, rest_on: int | None = None,
               max_labels: int = 40) -> None:
     """Orthographic render of the part's convex hull faces seen from (elev, azim).
 
@@ -122,13 +138,13 @@ def draw_part(ax, view: PartView, elev: float, azim: float, title: str, rest_on:
     pad = 0.06 * span
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    ax.set_title(title, fontsize=8)
+    title(ax, title_text)
 
 
 def render_views(axes, view: PartView) -> None:
     """The part from above, from below and (if there is a best final face) resting on it."""
-    for ax, (title, elev, azim) in zip(axes, VIEWS):
-        draw_part(ax, view, elev, azim, title)
+    for ax, (name, elev, azim) in zip(axes, VIEWS):
+        draw_part(ax, view, elev, azim, name)
     if len(axes) > len(VIEWS):
         ax = axes[len(VIEWS)]
         if view.final:
@@ -137,7 +153,7 @@ def render_views(axes, view: PartView) -> None:
             draw_part(ax, view, 22.0, -60.0, f"resting on face {view.final[0]} on the table{also}",
                       rest_on=view.final[0], max_labels=8)
         else:
-            ax.set_title("no strategy: no final face")
+            title(ax, "no strategy: no final face")
 
 
 def faces_label(faces, limit: int = 8) -> str:
@@ -204,10 +220,8 @@ def draw_spectrum(ax, view: PartView, annotate_max: int = 12) -> None:
     ax.set_xlim(0, 90)
     ax.set_ylim(0, ymax)
     ax.set_xticks(np.arange(0, 91, 10))
-    ax.set_xlabel("table tilt θ (degrees)")
-    ax.set_ylabel("transitions opened (count)")
-    ax.set_title(f"Angle spectrum: {len(levels)} distinct transition angles θ_k (stems) bound the tilt windows "
-                 f"of actions A_0…A_{view.m}", fontsize=8)
+    title(ax, f"Angle spectrum: {len(levels)} distinct transition angles θ_k (stems) bound the tilt windows "
+                 f"of actions A_0…A_{view.m}")
 
 
 def spectrum_legend(view: PartView):
@@ -280,10 +294,8 @@ def draw_classes(ax, view: PartView) -> None:
         yt = np.linspace(0, view.n - 1, 25).round().astype(int).tolist()
     ax.set_yticks(yt)
     ax.set_yticklabels([str(order[r]) for r in yt], fontsize=6)
-    ax.set_xlabel("action A_k: wobble just above transition angle θ_k (degrees); tilt grows →, columns not to scale")
-    ax.set_ylabel("face id (grouped by class)")
-    ax.set_title(f"Class diagram: recurrent classes of G_0…G_{view.m} as the tilt grows, "
-                 "and the strategy's path through them", fontsize=8)
+    title(ax, f"Class diagram: recurrent classes of G_0…G_{view.m} as the tilt grows, "
+          "and the strategy's path through them")
 
 
 def _draw_path(ax, view: PartView, row_of: np.ndarray) -> None:
@@ -358,7 +370,7 @@ def draw_graph(ax, view: PartView, k: int, step_numbers, pos: np.ndarray) -> Non
     ax.set_xlim(pos[:, 0].min() - pad, pos[:, 0].max() + pad)
     ax.set_ylim(pos[:, 1].min() - pad, pos[:, 1].max() + pad)
     steps = ", ".join(str(s) for s in step_numbers)
-    ax.set_title(f"G_{k}: wobble above {view.windows[k, 0]:.2f}° (step {steps})", fontsize=8)
+    title(ax, f"G_{k}: wobble above {view.windows[k, 0]:.2f}° (step {steps})")
 
 
 def graph_legend(view: PartView):
