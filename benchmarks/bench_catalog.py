@@ -109,6 +109,8 @@ def main() -> None:
     args = ap.parse_args()
     jobs = [int(j) for j in args.jobs.split(",")]
     work = Path(tempfile.mkdtemp(prefix="bench-catalog-"))
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    print(f"analyzer {code_version()} at the start", file=sys.stderr, flush=True)
     try:
         catalog = Path(args.catalog) if args.catalog else work / "catalog"
         if not args.catalog:
@@ -129,16 +131,26 @@ def main() -> None:
                 if args.keep:
                     shutil.copytree(out, Path(args.keep) / out.name, dirs_exist_ok=True)
                 shutil.rmtree(out)
-        print_table(args, catalog, jobs, results)
+        print_table(args, catalog, jobs, results, started)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def print_table(args, catalog: Path, jobs: list, results: dict) -> None:
+def code_version() -> str:
+    """The checkout's commit, and whether analyzer/ had uncommitted changes (the CLI runs
+    whatever is on disk when each run starts)."""
+    def git(*a):
+        return subprocess.run(["git", "-C", str(ROOT), *a], capture_output=True, text=True).stdout.strip()
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + (" + uncommitted changes in analyzer/" if git("status", "--porcelain", "--", "analyzer") else "")
+
+
+def print_table(args, catalog: Path, jobs: list, results: dict, started: str) -> None:
     n = args.parts if not args.catalog else results[jobs[0], "cold"][0]["computed"]
     scale = 1000 / n  # targets are for 1,000 parts
     print(f"catalog throughput: {n} parts ({catalog}), {args.repeat} repeat(s); "
           f"median (min-max) over repeats; {os.cpu_count()} cores")
+    print(f"started {started}, analyzer {code_version()} at the end")
     print(f"{'figure':<34} {'jobs':>4}  {'measured':<24} target")
     for j in jobs:
         for kind in ("cold", "warm"):
