@@ -4,10 +4,11 @@
 
 Runs ``analyzer run CATALOG --no-report`` once into a temporary folder (timed), then
 renders the reports of that folder with pdf="none" (HTML pages and their PNGs) and
-pdf="all" (plus the booklet), printing wall-clock seconds per part of each.  With
---copies K every part document is listed K times under new ids, to see the steady
-per-part cost of a big catalog once worker start-up is amortised.  Prints figures only;
-nothing is asserted.
+pdf="all" (plus the booklet), printing wall-clock seconds per part of each: cold (every
+report file removed first, the best of --repeat renders) and warm (rendered again with
+nothing changed, which redraws nothing).  With --copies K every part document is listed
+K times under new ids, to see the steady per-part cost of a big catalog once worker
+start-up is amortised.  Prints figures only; nothing is asserted.
 """
 from __future__ import annotations
 
@@ -42,11 +43,24 @@ def replicate(out: Path, rows: list, copies: int) -> list:
     return new
 
 
+def clear_reports(out: Path) -> None:
+    """Remove every file the reports wrote, so the next render starts from scratch."""
+    shutil.rmtree(out / "assets", ignore_errors=True)
+    for p in [out / "index.html", out / "report.pdf", *(out / "parts").glob("*.html"), *(out / "parts").glob("*.png")]:
+        p.unlink(missing_ok=True)
+
+
+def timed(out: Path, jobs: int, pdf: str) -> float:
+    t = time.perf_counter()
+    render_reports(out, jobs=jobs, pdf=pdf)
+    return time.perf_counter() - t
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("catalog", nargs="?", default=str(ROOT / "catalogs" / "demo"))
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--repeat", type=int, default=2, help="renders per setting (best is reported)")
+    ap.add_argument("--repeat", type=int, default=2, help="cold renders per setting (best is reported)")
     ap.add_argument("--copies", type=int, default=1, help="list every part this many times")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -65,17 +79,19 @@ def main() -> None:
         print(f"catalog {args.catalog}: {n} parts ({sum(r['status'] == 'ok' for r in rows)} ok), jobs {args.jobs}")
         print(f"  analyzer run --no-report     {run_s / n_run:7.3f} s/part wall   "
               f"(analysis alone {analysis / n_run:.3f} s/part, summed over workers)")
-        best = {}
+        cold, warm = {}, {}
         for pdf in ("none", "all"):
             times = []
             for _ in range(args.repeat):
-                t = time.perf_counter()
-                render_reports(out, jobs=args.jobs, pdf=pdf)
-                times.append(time.perf_counter() - t)
-            best[pdf] = min(times)
-        print(f"  report, HTML + PNG           {best['none'] / n:7.3f} s/part wall")
-        print(f"  report, HTML + PNG + PDF     {best['all'] / n:7.3f} s/part wall "
-              f"(PDF alone {(best['all'] - best['none']) / n:.3f} s/part)")
+                clear_reports(out)
+                times.append(timed(out, args.jobs, pdf))
+            cold[pdf] = min(times)
+            warm[pdf] = timed(out, args.jobs, pdf)
+        print(f"  report, HTML + PNG           {cold['none'] / n:7.3f} s/part wall")
+        print(f"  report, HTML + PNG + PDF     {cold['all'] / n:7.3f} s/part wall "
+              f"(PDF alone {(cold['all'] - cold['none']) / n:.3f} s/part)")
+        print(f"  warm re-render, nothing changed: {warm['none']:.2f} s (HTML + PNG), {warm['all']:.2f} s (with PDF) "
+              f"for {n} parts")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from pypdf import PdfReader
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_fixtures import ERROR_PART, XSS, Chromium, build_results  # noqa: E402
 
-from analyzer.report import render_reports  # noqa: E402
+from analyzer.report import ASSETS, render_reports  # noqa: E402
 from analyzer.report.model import adjacency, load_run, part_view, wobble  # noqa: E402
 
 NS = "{http://www.w3.org/1999/xhtml}"
@@ -179,7 +179,7 @@ def test_same_report_with_two_workers_and_when_rerendered(results, tmp_path):
     """Re-rendering from the files alone (as 'analyzer report' does), in parallel, gives
     byte-identical pages, images and booklet."""
     copy = tmp_path / "copy"
-    shutil.copytree(results, copy, ignore=shutil.ignore_patterns("*.html", "*.png", "*.pdf"))
+    shutil.copytree(results, copy, ignore=shutil.ignore_patterns("*.html", "*.png", "*.pdf", ASSETS))
     render_reports(copy, jobs=2, pdf="all")
     kinds = (".html", ".png", ".pdf")
     produced = sorted(p.relative_to(results) for p in results.rglob("*") if p.suffix in kinds)
@@ -270,3 +270,54 @@ def test_report_of_a_real_catalog_run(tmp_path):
         parse(page)
     flagged = [r for r in rows if r["flags"] or r["status"] != "ok"]
     assert len(PdfReader(written["pdf"]).pages) == _expected_pages(flagged)
+
+
+def _report_files(out: Path) -> dict:
+    """Every file the reports wrote (pages, figures, booklet, stamps), by path."""
+    files = [p for p in out.rglob("*") if p.is_file() and (p.suffix in (".html", ".png", ".pdf") or ASSETS in p.parts)]
+    return {p.relative_to(out): p for p in files}
+
+
+def test_unchanged_parts_are_skipped_and_changed_ones_rendered_as_from_scratch(tmp_path):
+    out = build_results(tmp_path / "r")
+    render_reports(out, jobs=1, pdf="all")
+    before = {rel: p.stat().st_mtime_ns for rel, p in _report_files(out).items()}
+    again = render_reports(out, jobs=1, pdf="all")
+    assert again["rendered"] == []
+    assert {rel: p.stat().st_mtime_ns for rel, p in _report_files(out).items()} == before  # nothing rewritten
+    assert len(again["parts"]) == len(summary_rows(out)) and len(again["images"]) >= 3 * len(again["parts"]) - 3
+
+    # One document changes, another part loses a figure: those two (and the booklet) are redrawn.
+    rows = [r for r in summary_rows(out) if r["status"] == "ok"]
+    changed, damaged = out / rows[0]["json"], out / rows[1]["json"]
+    doc = json.loads(changed.read_text(encoding="utf-8"))
+    doc["notes"] = "revised drawing"
+    changed.write_text(json.dumps(doc), encoding="utf-8")
+    damaged.with_name(damaged.stem + "_views.png").unlink()
+    third = render_reports(out, jobs=1, pdf="all")
+    assert sorted(third["rendered"]) == sorted(p.with_suffix(".html") for p in (changed, damaged))
+    rewritten = {rel for rel, p in _report_files(out).items() if p.stat().st_mtime_ns != before.get(rel)}
+    mine = {changed.stem, damaged.stem}
+    assert all(any(rel.name.startswith(s) for s in mine) or rel.name in ("report.pdf", "report.key") for rel in rewritten)
+    assert Path(changed.relative_to(out)).with_suffix(".html") in rewritten
+    assert "revised drawing" in changed.with_suffix(".html").read_text(encoding="utf-8")
+
+    # The incremental result is byte for byte what a render from scratch writes.
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("*.html", "*.png", "*.pdf", ASSETS))
+    render_reports(copy, jobs=2, pdf="all")
+    mine, fresh = _report_files(out), _report_files(copy)
+    assert sorted(mine) == sorted(fresh)
+    for rel in mine:
+        assert mine[rel].read_bytes() == fresh[rel].read_bytes(), rel
+
+
+def test_booklet_pages_are_added_for_parts_rendered_without_them(tmp_path):
+    """pdf="none" then pdf="all": the pages stay, only the booklet pages are made."""
+    out = build_results(tmp_path / "r")
+    render_reports(out, jobs=1, pdf="none")
+    pages = {p: p.stat().st_mtime_ns for p in (out / "parts").glob("*.html")}
+    written = render_reports(out, jobs=1, pdf="all")
+    assert written["rendered"] == []
+    assert {p: p.stat().st_mtime_ns for p in (out / "parts").glob("*.html")} == pages
+    assert len(PdfReader(written["pdf"]).pages) == _expected_pages(summary_rows(out))

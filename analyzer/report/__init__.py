@@ -21,6 +21,7 @@ import json
 import os
 import shutil
 import tempfile
+from functools import lru_cache
 from pathlib import Path, PurePosixPath
 
 from joblib import Parallel, delayed
@@ -35,9 +36,6 @@ PDF_CHOICES = ("all", "flagged", "none")
 #: Parts per worker task: enough to amortise building a worker's figures, small enough
 #: to balance.
 CHUNK = 10
-#: Version of the pages' and figures' layout, part of every stamp: change it whenever
-#: the report's look changes, so that pages cached by an older layout are redrawn.
-LAYOUT = "2"
 ASSETS = "assets"
 
 __all__ = ["PDF_CHOICES", "pages_for", "render_reports"]
@@ -68,6 +66,22 @@ def digest(*pieces) -> str:
         b = p.encode("utf-8") if isinstance(p, str) else p
         h.update(len(b).to_bytes(8, "little") + b)
     return h.hexdigest()
+
+
+@lru_cache(maxsize=1)
+def renderer_digest() -> str:
+    """What else the files depend on: this package's code and templates and the versions
+    of the libraries that draw and write them.  Part of every stamp, so that a changed
+    report (or matplotlib) redraws pages cached by the old one."""
+    import jinja2
+    import matplotlib
+    import PIL
+    import pypdf
+
+    here = Path(__file__).parent
+    sources = sorted(p for p in here.rglob("*") if p.is_file() and p.suffix in (".py", ".html", ".css", ".js"))
+    return digest(__version__, matplotlib.__version__, PIL.__version__, pypdf.__version__, jinja2.__version__,
+                  *(x for p in sources for x in (p.relative_to(here).as_posix(), p.read_bytes())))
 
 
 def _stamp_path(out: Path, row: Row) -> Path:
@@ -154,26 +168,27 @@ def render_reports(out_dir, jobs: int = 1, pdf: str = "all") -> dict:
     run = load_run(out)
     rows = list(run.rows)
     in_pdf = [pdf == "all" or (pdf == "flagged" and r.flagged) for r in rows]
-    keys = [digest(LAYOUT, __version__, r.part, r.json, (out / r.json).read_bytes()) for r in rows]
+    keys = [digest(renderer_digest(), r.part, r.json, (out / r.json).read_bytes()) for r in rows]
     stamps = [_read_stamp(_stamp_path(out, r)) for r in rows]
     todo = [i for i, (k, s, b) in enumerate(zip(keys, stamps, in_pdf))
             if not _current(out, s, k) or (b and not _has_pdf(out, s))]
+    redrawn = [out / rows[i].page for i in todo if not _current(out, stamps[i], keys[i])]
     chunks = [[(rows[i], keys[i], stamps[i], in_pdf[i]) for i in todo[j:j + CHUNK]] for j in range(0, len(todo), CHUNK)]
     if chunks:
         n_jobs = jobs if len(chunks) > 1 else 1
         done = Parallel(n_jobs=n_jobs)(delayed(_render_chunk)(out, c) for c in chunks)
         for i, stamp in zip(todo, (s for chunk in done for s in chunk)):
             stamps[i] = stamp
-    _remove_stale(out, {_stamp_path(out, r) for r in rows})
+    key_path = out / ASSETS / "report.key"
+    _remove_stale(out, {_stamp_path(out, r) for r in rows} | {key_path})
 
     booklet = None
     if pdf != "none":
         chosen = [(r, k, s) for r, k, s, b in zip(rows, keys, stamps, in_pdf) if b]
         title = f"Design review: {run.run.get('catalog', '')}"
         text = summary_text(run, [r for r, _, _ in chosen])
-        key = digest(LAYOUT, __version__, title, text, *(k for _, k, _ in chosen)) + "\n"
+        key = digest(renderer_digest(), title, text, *(k for _, k, _ in chosen)) + "\n"
         booklet = out / "report.pdf"
-        key_path = out / ASSETS / "report.key"
         if not booklet.is_file() or not key_path.is_file() or key_path.read_text(encoding="utf-8") != key:
             key_path.unlink(missing_ok=True)
             tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
@@ -187,4 +202,4 @@ def render_reports(out_dir, jobs: int = 1, pdf: str = "all") -> dict:
     write_if_changed(index, render_index(run, booklet.name if booklet else None))
     return {"index": index, "parts": [out / s["page"] for s in stamps],
             "images": [out / f for s in stamps for f in s["images"].values()], "pdf": booklet,
-            "rendered": [out / rows[i].page for i in todo if stamps[i] is not None]}
+            "rendered": redrawn}

@@ -59,7 +59,9 @@ def _n(x) -> str:
 def summary_text(run: RunView, rows) -> str:
     r = run.run
     t = run.totals
-    lines = [f"analyzer {r.get('analyzer_version', '')}   run {r.get('started', '')} → {r.get('finished', '')}",
+    # No run times: the booklet depends on the results alone, so re-running an unchanged
+    # catalog leaves it as it is (index.html and run.json say when the run was).
+    lines = [f"analyzer {r.get('analyzer_version', '')}",
              f"{t['parts']} parts: {t['ok']} analysed ({t['flagged']} flagged), {t['error']} failed; "
              f"{t['orientable']} can be oriented onto a single face",
              "planner: " + ", ".join(f"{k}={v}" for k, v in r.get("params", {}).items()),

@@ -7,7 +7,12 @@ part document's.
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.collections import LineCollection, PolyCollection
+from functools import lru_cache
+
+from matplotlib.collections import LineCollection, PathCollection, PolyCollection
+from matplotlib.font_manager import FontProperties
+from matplotlib.textpath import TextPath
+from matplotlib.transforms import Affine2D
 from matplotlib.patches import FancyArrowPatch, Patch, Polygon
 from matplotlib.lines import Line2D
 from matplotlib.transforms import ScaledTranslation
@@ -76,6 +81,48 @@ def fixed_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float) 
     ax.yaxis.set_label_coords(0, 0.5, transform=ax.transAxes + ScaledTranslation(-left_pt / 72, 0, fig.dpi_scale_trans))
 
 
+@lru_cache(maxsize=8192)
+def _label_path(text: str, size: float, bold: bool, ha: str, va: str):
+    """The outline of ``text`` in points, its box aligned on (0, 0) as ``ha``
+    (left|center|right) and ``va`` (top|center) say."""
+    path = TextPath((0, 0), text, size=size, prop=FontProperties(weight="bold" if bold else "normal"))
+    (x0, y0), (x1, y1) = path.vertices.min(axis=0), path.vertices.max(axis=0)
+    dx = {"left": -x0, "center": -(x0 + x1) / 2, "right": -x1}[ha]
+    dy = {"top": -y1, "center": -(y0 + y1) / 2}[va]
+    return path.transformed(Affine2D().translate(dx, dy))
+
+
+def draw_labels(ax, xy, texts, size: float, colors="0", bold=None, ha: str = "center", va: str = "center",
+                shift_pt=(0.0, 0.0), where=None, zorder: float = 4) -> None:
+    """Short labels (face ids, tick labels) at the points ``xy`` (data coordinates, or
+    those of the transform ``where``), shifted by ``shift_pt`` points, drawn as one
+    collection of glyph outlines: a hundred labels cost one draw call instead of a
+    hundred Text layouts, which were most of the figures' drawing time."""
+    if not len(texts):
+        return
+    bold = bold or [False] * len(texts)
+    paths = [_label_path(t, size, b, ha, va) for t, b in zip(texts, bold)]
+    px = Affine2D().translate(*shift_pt).scale(ax.figure.dpi / 72)
+    ax.add_collection(PathCollection(paths, offsets=np.asarray(xy, dtype=float), offset_transform=where or ax.transData,
+                                     transform=px, facecolors=colors, edgecolors="none", zorder=zorder,
+                                     clip_on=where is None))
+
+
+def tick_labels(ax, axis: str, ticks, lines, size: float = 6) -> None:
+    """Ticks at ``ticks`` with labels of one or more ``lines`` each, drawn by
+    ``draw_labels`` (matplotlib's tick labels are a Text each, measured on every draw)."""
+    ticks = list(ticks)
+    if axis == "x":
+        ax.set_xticks(ticks, [""] * len(ticks))
+        for i, line in enumerate(zip(*lines)):
+            draw_labels(ax, [(t, 0) for t in ticks], line, size, ha="center", va="top",
+                        shift_pt=(0, -5 - 1.25 * size * i), where=ax.get_xaxis_transform())
+    else:
+        ax.set_yticks(ticks, [""] * len(ticks))
+        draw_labels(ax, [(0, t) for t in ticks], [ln[0] for ln in lines], size, ha="right", va="center",
+                    shift_pt=(-5, 0), where=ax.get_yaxis_transform())
+
+
 def setup_picture(ax) -> None:
     """Axes for a render or a graph: equal scale, no axis (the pictures have no units)."""
     ax.set_aspect("equal")
@@ -127,14 +174,10 @@ def draw_part(ax, view: PartView, elev: float, azim: float, title_text: str, res
     # Label the biggest visible faces (resting ones first): a label on a sliver is unreadable.
     threshold = 0.004 * span * span
     ranked = sorted(range(len(label_at)), key=lambda i: (not view.stable[label_at[i][0]], -areas[i]))
-    shown = 0
-    for i in ranked:
-        if shown >= max_labels or areas[i] < threshold:
-            continue
-        f, x, y = label_at[i]
-        ax.text(x, y, str(f), ha="center", va="center", fontsize=SMALL_FONT,
-                color="1" if f in view.final else "0", fontweight="bold" if f in view.final else "normal")
-        shown += 1
+    chosen = [label_at[i] for i in ranked if areas[i] >= threshold][:max_labels]
+    final = [f in view.final for f, _, _ in chosen]
+    draw_labels(ax, [(x, y) for _, x, y in chosen], [str(f) for f, _, _ in chosen], SMALL_FONT,
+                ["1" if b else "0" for b in final], bold=final)
     pad = 0.06 * span
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
@@ -213,23 +256,32 @@ def draw_spectrum(ax, view: PartView, annotate_max: int = 12) -> None:
         ax.text(lv.angle, counts[i] + 0.03 * ymax, level_label(lv.angle, lv.opened), rotation=90,
                 ha="center", va="bottom", fontsize=6, zorder=5,
                 bbox=dict(facecolor="1", edgecolor="none", pad=0.4, alpha=0.85))
-    for st in view.steps:
-        ax.plot([st.tilt], [ymax * 0.95], "v", ms=8, color="0", mfc="1", mec="0", zorder=6)
-        ax.text(st.tilt + 0.9, ymax * 0.95, f"{st.number}", ha="left", va="center", fontsize=SMALL_FONT,
-                fontweight="bold", zorder=6)
+    for i, st in enumerate(view.steps):
+        # Staggered heights keep the labels of nearby tilts apart.
+        y = ymax * (0.95 - 0.07 * (i % 4))
+        ax.plot([st.tilt], [y], "v", ms=8, color="0", mfc="1", mec="0", zorder=6)
+        left = st.tilt > 60  # label on the side with room for it
+        ax.text(st.tilt + (-0.9 if left else 0.9), y, f"{st.number}: {st.tilt:.2f}° ({st.lo:.2f}–{st.hi:.2f}°)",
+                ha="right" if left else "left", va="center",
+                fontsize=SMALL_FONT, zorder=6, bbox=dict(facecolor="1", edgecolor="none", pad=0.3, alpha=0.85))
     ax.set_xlim(0, 90)
     ax.set_ylim(0, ymax)
-    ax.set_xticks(np.arange(0, 91, 10))
+    tick_labels(ax, "x", range(0, 91, 10), [(str(t),) for t in range(0, 91, 10)], size=9)
+    step = max(1, int(np.ceil(top / 6)))
+    yt = range(0, int(ymax) + 1, step)
+    tick_labels(ax, "y", yt, [(str(t),) for t in yt], size=9)
     title(ax, f"Angle spectrum: {len(levels)} distinct transition angles θ_k (stems) bound the tilt windows "
                  f"of actions A_0…A_{view.m}")
 
 
-def spectrum_legend(view: PartView):
+def spectrum_legend(steps: int):
+    """The spectrum's legend for a strategy of ``steps`` wobbles (only the count matters,
+    so the legend is drawn once per count; the windows' bounds label the ▼ markers)."""
     handles = [Line2D([], [], color="0", marker="o", ms=3, lw=0.9, label="transition angle θ_k (stem height: transitions it opens)"),
-               Line2D([], [], color="0", marker="v", ms=7, mfc="1", lw=0, label="tilt to set for step n")]
-    for i, st in enumerate(view.steps[:len(STEP_HATCHES)]):
+               Line2D([], [], color="0", marker="v", ms=7, mfc="1", lw=0, label="n: tilt to set for step n (its window)")]
+    for i in range(min(steps, len(STEP_HATCHES))):
         handles.append(Patch(facecolor="none", edgecolor="0.35", hatch=STEP_HATCHES[i], lw=0.8,
-                             label=f"step {st.number} window {st.lo:.2f}–{st.hi:.2f}°"))
+                             label=f"window of step {i + 1}"))
     return handles
 
 
@@ -286,14 +338,12 @@ def draw_classes(ax, view: PartView) -> None:
         gap = cols / 12
         even = np.linspace(0, cols - 1, 10).round().astype(int).tolist()
         xt = sorted(must | {k for k in even if all(abs(k - j) >= gap for j in must)})
-    ax.set_xticks(xt)
-    ax.set_xticklabels(["A0\nflat" if k == 0 else f"A{k}\n>{view.windows[k, 0]:.1f}°" for k in xt], fontsize=6)
+    tick_labels(ax, "x", xt, [("A0", "flat") if k == 0 else (f"A{k}", f">{view.windows[k, 0]:.1f}°") for k in xt])
     if view.n <= 40:
         yt = list(range(view.n))
     else:
         yt = np.linspace(0, view.n - 1, 25).round().astype(int).tolist()
-    ax.set_yticks(yt)
-    ax.set_yticklabels([str(order[r]) for r in yt], fontsize=6)
+    tick_labels(ax, "y", yt, [(str(order[r]),) for r in yt])
     title(ax, f"Class diagram: recurrent classes of G_0…G_{view.m} as the tilt grows, "
           "and the strategy's path through them")
 
@@ -363,9 +413,7 @@ def draw_graph(ax, view: PartView, k: int, step_numbers, pos: np.ndarray) -> Non
             sel_n = mask & (rec == filled)
             if sel_n.any():
                 ax.plot(pos[sel_n, 0], pos[sel_n, 1], shape, ms=11, mfc="0" if filled else "1", mec="0", mew=0.8, lw=0, zorder=3)
-    for f in range(view.n):
-        ax.text(pos[f, 0], pos[f, 1], str(f), ha="center", va="center", fontsize=5.5, zorder=4,
-                color="1" if rec[f] else "0")
+    draw_labels(ax, pos, [str(f) for f in range(view.n)], 5.5, ["1" if r else "0" for r in rec])
     pad = 0.2
     ax.set_xlim(pos[:, 0].min() - pad, pos[:, 0].max() + pad)
     ax.set_ylim(pos[:, 1].min() - pad, pos[:, 1].max() + pad)

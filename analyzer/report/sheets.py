@@ -41,25 +41,40 @@ def _vector(view: PartView) -> bool:
     return view.n * (view.m + 1) <= fg.VECTOR_CELLS
 
 
+#: Where a legend anchors in its figure, as fractions of the figure's width and height.
+ANCHORS = {"lower center": (0.5, 0.0), "center right": (1.0, 0.5)}
+
+
 class _Legends:
-    """Legends of one figure or axes keyed by what they depend on; only one is shown."""
+    """A figure's legend, one per key (what the legend depends on), drawn once and then
+    pasted as pixels: a legend is a dozen Text artists that matplotlib would lay out
+    and rasterise again on every draw."""
 
-    def __init__(self, owner, **kw):
-        self.owner, self.kw, self.made = owner, kw, {}
-        self.shown, self.shown_cached = None, True
+    def __init__(self, fig: Figure, loc: str, **kw):
+        self.fig, self.loc, self.kw, self.made = fig, loc, kw, {}
+        self.image = fig.figimage(np.zeros((1, 1, 4), dtype=np.uint8), origin="upper")
 
-    def show(self, key, handles_fn, cache: bool = True) -> None:
-        if self.shown is not None:
-            self.shown.set_visible(False)
-            if not self.shown_cached:
-                self.shown.remove()
-        leg = self.made.get(key) if cache else None
-        if leg is None:
-            leg = self.owner.legend(handles=handles_fn(), **self.kw)
-            if cache:
-                self.made[key] = leg
-        leg.set_visible(True)
-        self.shown, self.shown_cached = leg, cache
+    def show(self, key, handles_fn) -> None:
+        if key not in self.made:
+            self.made[key] = self._draw(handles_fn())
+        pixels, (x0, y0), (w, h) = self.made[key]
+        fx, fy = ANCHORS[self.loc]
+        width, height = self.fig.get_size_inches() * self.fig.dpi
+        self.image.set_data(pixels)
+        self.image.ox, self.image.oy = x0 + fx * (width - w), y0 + fy * (height - h)
+
+    def _draw(self, handles) -> tuple:
+        """The legend's pixels, drawn alone on a figure of the current size; their
+        offset and that figure's size (pixels) to place them on any size."""
+        scratch = new_figure(self.fig.get_size_inches())
+        legend = scratch.legend(handles=handles, loc=self.loc, **self.kw)
+        scratch.canvas.draw()
+        box = legend.get_window_extent()
+        rgba = np.asarray(scratch.canvas.buffer_rgba())
+        h, w = rgba.shape[:2]
+        x0, y0 = max(int(box.x0) - 1, 0), max(int(box.y0) - 1, 0)
+        x1, y1 = min(int(np.ceil(box.x1)) + 1, w), min(int(np.ceil(box.y1)) + 1, h)
+        return rgba[h - y1:h - y0, x0:x1].copy(), (x0, y0), (w, h)
 
 
 class Sheets:
@@ -72,11 +87,11 @@ class Sheets:
         for ax in self.views_axes:
             fg.setup_picture(ax)
         self.views.subplots_adjust(left=0.01, right=0.99, top=0.92, bottom=0.09, wspace=0.05)
-        self.views.legend(handles=fg.views_legend(), loc="lower center", ncol=4, **LEGEND)
+        _Legends(self.views, loc="lower center", ncol=4, **LEGEND).show(None, fg.views_legend)
 
         self.spectrum = new_figure((9.0, 3.6))
         self.spectrum_ax = self.spectrum.add_subplot()
-        fg.fixed_labels(self.spectrum_ax, "table tilt θ (degrees)", "transitions opened (count)", 22, 30)
+        fg.fixed_labels(self.spectrum_ax, "table tilt θ (degrees)", "transitions opened (count)", 20, 22)
         self.spectrum.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.25)
         self.spectrum_legend = _Legends(self.spectrum, loc="lower center", ncol=3, **LEGEND)
 
@@ -105,12 +120,12 @@ class Sheets:
 
         fg.wipe(self.spectrum_ax)
         fg.draw_spectrum(self.spectrum_ax, view)
-        self.spectrum_legend.show(None, lambda: fg.spectrum_legend(view), cache=False)
+        self.spectrum_legend.show(len(view.steps), lambda: fg.spectrum_legend(len(view.steps)))
         out["spectrum"] = _save(self.spectrum, folder, f"{stem}_spectrum.png")
 
         h = classes_height(view)
         self.classes.set_size_inches(9.0, h)
-        self.classes_ax.set_position((0.08, 1.0 / h, 0.91, 1 - 1.3 / h))
+        self.classes_ax.set_position((0.08, 1.0 / h, 0.895, 1 - 1.3 / h))
         fg.wipe(self.classes_ax)
         fg.draw_classes(self.classes_ax, view)
         vec = _vector(view)
