@@ -14,6 +14,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.textpath import TextPath
 from matplotlib.transforms import Affine2D
 from matplotlib.patches import FancyArrowPatch, Patch, Polygon
+from matplotlib.path import Path
 from matplotlib.lines import Line2D
 from matplotlib.transforms import ScaledTranslation
 
@@ -82,30 +83,40 @@ def fixed_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float) 
 
 
 @lru_cache(maxsize=8192)
-def _label_path(text: str, size: float, bold: bool, ha: str, va: str):
-    """The outline of ``text`` in points, its box aligned on (0, 0) as ``ha``
-    (left|center|right) and ``va`` (top|center) say."""
+def _label_path(text: str, size: float, bold: bool, ha: str, va: str, rotation: float = 0.0):
+    """The outline of ``text`` in points, turned by ``rotation`` degrees, its box aligned
+    on (0, 0) as ``ha`` (left|center|right) and ``va`` (top|center|bottom) say."""
     path = TextPath((0, 0), text, size=size, prop=FontProperties(weight="bold" if bold else "normal"))
+    path = path.transformed(Affine2D().rotate_deg(rotation))
     (x0, y0), (x1, y1) = path.vertices.min(axis=0), path.vertices.max(axis=0)
     dx = {"left": -x0, "center": -(x0 + x1) / 2, "right": -x1}[ha]
-    dy = {"top": -y1, "center": -(y0 + y1) / 2}[va]
+    dy = {"top": -y1, "center": -(y0 + y1) / 2, "bottom": -y0}[va]
     return path.transformed(Affine2D().translate(dx, dy))
 
 
+def _box(path, pad: float):
+    """The rectangle around a path, ``pad`` points wider on every side."""
+    (x0, y0), (x1, y1) = path.vertices.min(axis=0) - pad, path.vertices.max(axis=0) + pad
+    return Path([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)], closed=True)
+
+
 def draw_labels(ax, xy, texts, size: float, colors="0", bold=None, ha: str = "center", va: str = "center",
-                shift_pt=(0.0, 0.0), where=None, zorder: float = 4) -> None:
-    """Short labels (face ids, tick labels) at the points ``xy`` (data coordinates, or
-    those of the transform ``where``), shifted by ``shift_pt`` points, drawn as one
-    collection of glyph outlines: a hundred labels cost one draw call instead of a
-    hundred Text layouts, which were most of the figures' drawing time."""
+                rotation: float = 0.0, shift_pt=(0.0, 0.0), where=None, background=None, zorder: float = 4) -> None:
+    """Short labels (face ids, tick labels, angles) at the points ``xy`` (data
+    coordinates, or those of the transform ``where``), shifted by ``shift_pt`` points,
+    drawn as one collection of glyph outlines (on boxes of the grey ``background`` if
+    given): a hundred labels cost one draw call instead of a hundred Text layouts, which
+    were most of the figures' drawing time."""
     if not len(texts):
         return
     bold = bold or [False] * len(texts)
-    paths = [_label_path(t, size, b, ha, va) for t, b in zip(texts, bold)]
-    px = Affine2D().translate(*shift_pt).scale(ax.figure.dpi / 72)
-    ax.add_collection(PathCollection(paths, offsets=np.asarray(xy, dtype=float), offset_transform=where or ax.transData,
-                                     transform=px, facecolors=colors, edgecolors="none", zorder=zorder,
-                                     clip_on=where is None))
+    paths = [_label_path(t, size, b, ha, va, rotation) for t, b in zip(texts, bold)]
+    common = dict(offsets=np.asarray(xy, dtype=float), offset_transform=where or ax.transData,
+                  transform=Affine2D().translate(*shift_pt).scale(ax.figure.dpi / 72), clip_on=where is None)
+    if background is not None:
+        ax.add_collection(PathCollection([_box(p, 0.25 * size) for p in paths], facecolors=background, alpha=0.85,
+                                         edgecolors="none", zorder=zorder - 0.01, **common))
+    ax.add_collection(PathCollection(paths, facecolors=colors, edgecolors="none", zorder=zorder, **common))
 
 
 def tick_labels(ax, axis: str, ticks, lines, size: float = 6) -> None:
@@ -235,10 +246,9 @@ def draw_spectrum(ax, view: PartView, annotate_max: int = 12) -> None:
         for k in range(0, view.m + 1, 2):
             lo, hi = view.windows[k]
             ax.axvspan(lo, hi, facecolor="0.93", edgecolor="none", zorder=0)
-        for k in range(view.m + 1):
-            lo, hi = view.windows[k]
-            if hi - lo >= 3.0:
-                ax.text((lo + hi) / 2, 0.02 * ymax, f"A{k}", ha="center", va="bottom", fontsize=SMALL_FONT, color="0.3")
+        wide = [k for k in range(view.m + 1) if view.windows[k, 1] - view.windows[k, 0] >= 3.0]
+        draw_labels(ax, [(view.windows[k].mean(), 0.02 * ymax) for k in wide], [f"A{k}" for k in wide], SMALL_FONT,
+                    colors="0.3", va="bottom")
     for i, st in enumerate(view.steps):
         ax.axvspan(st.lo, st.hi, facecolor="none", edgecolor="0.35", hatch=STEP_HATCHES[i % len(STEP_HATCHES)],
                    lw=0.8, zorder=1)
@@ -251,11 +261,9 @@ def draw_spectrum(ax, view: PartView, annotate_max: int = 12) -> None:
     else:
         bounds = {st.action for st in view.steps} | {st.action + 1 for st in view.steps}
         marked = [i for i, lv in enumerate(levels) if lv.action in bounds]
-    for i in marked:
-        lv = levels[i]
-        ax.text(lv.angle, counts[i] + 0.03 * ymax, level_label(lv.angle, lv.opened), rotation=90,
-                ha="center", va="bottom", fontsize=6, zorder=5,
-                bbox=dict(facecolor="1", edgecolor="none", pad=0.4, alpha=0.85))
+    draw_labels(ax, [(levels[i].angle, counts[i] + 0.03 * ymax) for i in marked],
+                [level_label(levels[i].angle, levels[i].opened) for i in marked], 6, va="bottom", rotation=90,
+                background="1", zorder=5)
     for i, st in enumerate(view.steps):
         # Staggered heights keep the labels of nearby tilts apart.
         y = ymax * (0.95 - 0.07 * (i % 4))

@@ -98,7 +98,7 @@ class Sheets:
         self.classes = new_figure((9.0, 4.0))
         self.classes_ax = self.classes.add_subplot()
         fg.fixed_labels(self.classes_ax, "action A_k: wobble just above transition angle θ_k (degrees); "
-                        "tilt grows →, columns not to scale", "face id (grouped by class)", 28, 24)
+                        "tilt grows →, columns not to scale", "face id (grouped by class)", 25, 24)
         self.classes_legend = _Legends(self.classes, loc="lower center", ncol=3, **LEGEND)
 
         self.graphs = new_figure((9.0, 3.2))
