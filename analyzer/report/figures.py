@@ -16,7 +16,6 @@ from matplotlib.transforms import Affine2D
 from matplotlib.patches import FancyArrowPatch, Patch, Polygon
 from matplotlib.path import Path
 from matplotlib.lines import Line2D
-from matplotlib.transforms import ScaledTranslation
 
 from .model import PartView
 
@@ -68,21 +67,17 @@ def wipe(ax) -> None:
 
 
 def title(ax, text: str, size: float = 8) -> None:
-    """Set the axes title at a fixed height: an explicit ``y`` spares matplotlib
-    measuring every tick label to place it, on every draw."""
-    ax.set_title(text, fontsize=size, y=1.0, pad=4)
+    """The axes title, as an outline (see ``draw_labels``) 4 points above the axes."""
+    draw_labels(ax, [(0.5, 1.0)], [text], size, va="bottom", shift_pt=(0, 4), where=ax.transAxes)
 
 
-def fixed_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float) -> None:
-    """Axis labels at fixed offsets (points) from the axes, for the same reason as ``title``."""
-    fig = ax.figure
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.xaxis.set_label_coords(0.5, 0, transform=ax.transAxes + ScaledTranslation(0, -below_pt / 72, fig.dpi_scale_trans))
-    ax.yaxis.set_label_coords(0, 0.5, transform=ax.transAxes + ScaledTranslation(-left_pt / 72, 0, fig.dpi_scale_trans))
+def axis_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float, size: float = 10) -> None:
+    """Axis labels as outlines at fixed offsets (points) from the axes: matplotlib's own
+    measure every tick label to place themselves, on every draw."""
+    draw_labels(ax, [(0.5, 0.0)], [xlabel], size, va="top", shift_pt=(0, -below_pt), where=ax.transAxes)
+    draw_labels(ax, [(0.0, 0.5)], [ylabel], size, ha="right", rotation=90, shift_pt=(-left_pt, 0), where=ax.transAxes)
 
 
-@lru_cache(maxsize=8192)
 def _label_path(text: str, size: float, bold: bool, ha: str, va: str, rotation: float = 0.0):
     """The outline of ``text`` in points, turned by ``rotation`` degrees, its box aligned
     on (0, 0) as ``ha`` (left|center|right) and ``va`` (top|center|bottom) say."""
@@ -92,6 +87,11 @@ def _label_path(text: str, size: float, bold: bool, ha: str, va: str, rotation: 
     dx = {"left": -x0, "center": -(x0 + x1) / 2, "right": -x1}[ha]
     dy = {"top": -y1, "center": -(y0 + y1) / 2, "bottom": -y0}[va]
     return path.transformed(Affine2D().translate(dx, dy))
+
+
+# Laying out glyphs costs about as much as drawing them; labels recur from part to part.
+# Short ones (face ids, ticks) are many; long ones (axis labels, titles) few but big.
+_short_label, _long_label = lru_cache(maxsize=4096)(_label_path), lru_cache(maxsize=64)(_label_path)
 
 
 def _box(path, pad: float):
@@ -110,7 +110,8 @@ def draw_labels(ax, xy, texts, size: float, colors="0", bold=None, ha: str = "ce
     if not len(texts):
         return
     bold = bold or [False] * len(texts)
-    paths = [_label_path(t, size, b, ha, va, rotation) for t, b in zip(texts, bold)]
+    paths = [(_short_label if len(t) <= 16 else _long_label)(t, size, b, ha, va, rotation)
+             for t, b in zip(texts, bold)]
     common = dict(offsets=np.asarray(xy, dtype=float), offset_transform=where or ax.transData,
                   transform=Affine2D().translate(*shift_pt).scale(ax.figure.dpi / 72), clip_on=where is None)
     if background is not None:
@@ -278,6 +279,7 @@ def draw_spectrum(ax, view: PartView, annotate_max: int = 12) -> None:
     step = max(1, int(np.ceil(top / 6)))
     yt = range(0, int(ymax) + 1, step)
     tick_labels(ax, "y", yt, [(str(t),) for t in yt], size=9)
+    axis_labels(ax, "table tilt θ (degrees)", "transitions opened (count)", 18, 22)
     title(ax, f"Angle spectrum: {len(levels)} distinct transition angles θ_k (stems) bound the tilt windows "
                  f"of actions A_0…A_{view.m}")
 
@@ -330,11 +332,17 @@ def draw_classes(ax, view: PartView) -> None:
         ax.add_collection(PolyCollection(transient, facecolors=TRANSIENT, edgecolors="0.55", hatch="////", linewidths=0.5))
         ax.add_collection(PolyCollection(boxes, facecolors=shades, edgecolors="0", linewidths=0.6))
     else:
-        shade = np.full(ids.shape, 0.96)
-        for k in range(cols):
-            for parity, (a, b, c) in enumerate(r for r in _runs(ids[k]) if r[2] >= 0):
-                shade[k, a:b] = CLASS_SHADES[parity % 2]
-        ax.imshow(shade.T, cmap="gray", vmin=0, vmax=1, aspect="auto", interpolation="nearest", origin="lower",
+        # The same alternation as the boxes, for all columns at once: number the runs of
+        # equal class ids that are recurrent, down each column, and alternate on parity.
+        rec = ids >= 0
+        starts = rec.copy()
+        starts[:, 1:] &= ids[:, 1:] != ids[:, :-1]
+        parity = (np.cumsum(starts, axis=1) - 1) % 2
+        shade = np.where(rec, np.asarray(CLASS_SHADES)[parity], 0.96)
+        # Grey levels as RGBA bytes: matplotlib then neither normalises nor colour-maps them.
+        grey = np.round(shade.T * 255).astype(np.uint8)
+        rgba = np.dstack([grey, grey, grey, np.full_like(grey, 255)])
+        ax.imshow(rgba, aspect="auto", interpolation="nearest", origin="lower",
                   extent=(-0.5, cols - 0.5, -0.5, view.n - 0.5))
     _draw_path(ax, view, row_of)
     ax.set_xlim(-0.5, cols - 0.5)
@@ -352,6 +360,8 @@ def draw_classes(ax, view: PartView) -> None:
     else:
         yt = np.linspace(0, view.n - 1, 25).round().astype(int).tolist()
     tick_labels(ax, "y", yt, [(str(order[r]),) for r in yt])
+    axis_labels(ax, "action A_k: wobble just above transition angle θ_k (degrees); tilt grows →, columns not to scale",
+                "face id (grouped by class)", 25, 24)
     title(ax, f"Class diagram: recurrent classes of G_0…G_{view.m} as the tilt grows, "
           "and the strategy's path through them")
 

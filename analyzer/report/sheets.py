@@ -26,9 +26,10 @@ def atomic_png(fig: Figure, path: Path) -> None:
     """Save ``fig`` as an 8-bit greyscale PNG (the figures use no colour: a third of the
     encoding time and half the size of RGBA) through a temporary file (atomic replace)."""
     fig.canvas.draw()
-    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]
+    rgba = Image.frombuffer("RGBA", fig.canvas.get_width_height(), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    Image.fromarray(rgb).convert("L").save(tmp, format="png")
+    # Level 3 deflate: half the time of the default 6 for about a tenth more bytes.
+    rgba.convert("L").save(tmp, format="png", compress_level=3)
     os.replace(tmp, path)
 
 
@@ -91,14 +92,11 @@ class Sheets:
 
         self.spectrum = new_figure((9.0, 3.6))
         self.spectrum_ax = self.spectrum.add_subplot()
-        fg.fixed_labels(self.spectrum_ax, "table tilt θ (degrees)", "transitions opened (count)", 20, 22)
         self.spectrum.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.25)
         self.spectrum_legend = _Legends(self.spectrum, loc="lower center", ncol=3, **LEGEND)
 
         self.classes = new_figure((9.0, 4.0))
         self.classes_ax = self.classes.add_subplot()
-        fg.fixed_labels(self.classes_ax, "action A_k: wobble just above transition angle θ_k (degrees); "
-                        "tilt grows →, columns not to scale", "face id (grouped by class)", 25, 24)
         self.classes_legend = _Legends(self.classes, loc="lower center", ncol=3, **LEGEND)
 
         self.graphs = new_figure((9.0, 3.2))
