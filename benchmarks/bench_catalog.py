@@ -13,6 +13,10 @@ split between their users: the honest figure).  The split into analysis and repo
 from the run itself: run.json's ``seconds`` (everything up to the manifest) and the
 summary's "report ... (written in X s)".  Prints the median, min and max of every figure
 next to its target; nothing is asserted.
+
+The checkout is shared with engineers editing it, and a warm run re-renders whatever
+changed code touches, so by default every run uses a snapshot of the committed HEAD's
+``analyzer/`` (``git archive``, first on PYTHONPATH); ``--live`` runs the files on disk.
 """
 from __future__ import annotations
 
@@ -63,14 +67,14 @@ class TreeMemory(threading.Thread):
             self.stop.wait(self.interval)
 
 
-def run_once(catalog: Path, out: Path, jobs: int) -> dict:
+def run_once(catalog: Path, out: Path, jobs: int, env: dict) -> dict:
     """One ``analyzer run`` with HTML + PDF reports; its times, CPU and peak memory."""
     cmd = [sys.executable, "-m", "analyzer.cli", "run", str(catalog), "--out", str(out), "--jobs", str(jobs),
            "--pdf", "all"]
     before = os.times()
     load = os.getloadavg()[0]
     t = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
     mem = TreeMemory(proc.pid)
     mem.start()
     stdout, _ = proc.communicate()
@@ -106,22 +110,31 @@ def main() -> None:
     ap.add_argument("--jobs", default="1,2", help="worker counts, comma-separated; the first is the baseline")
     ap.add_argument("--catalog", help="an existing catalog folder instead of generating one")
     ap.add_argument("--keep", help="keep the results folders under this folder")
+    ap.add_argument("--live", action="store_true", help="run the checkout's files as they are (default: a "
+                    "snapshot of the committed HEAD, safe from concurrent edits)")
     args = ap.parse_args()
     jobs = [int(j) for j in args.jobs.split(",")]
     work = Path(tempfile.mkdtemp(prefix="bench-catalog-"))
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    print(f"analyzer {code_version()} at the start", file=sys.stderr, flush=True)
+    env = dict(os.environ)
+    if args.live:
+        version = code_version()
+    else:
+        version = snapshot(work / "code")
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(work / "code"), env.get("PYTHONPATH")]))
+    print(f"analyzer {version}", file=sys.stderr, flush=True)
     try:
         catalog = Path(args.catalog) if args.catalog else work / "catalog"
         if not args.catalog:
             subprocess.run([sys.executable, str(ROOT / "scripts" / "make_bench_catalog.py"), str(catalog),
-                            "--parts", str(args.parts), "--seed", str(args.seed)], check=True, stdout=subprocess.DEVNULL)
+                            "--parts", str(args.parts), "--seed", str(args.seed)], check=True,
+                           stdout=subprocess.DEVNULL, env=env)
         results = {(j, kind): [] for j in jobs for kind in ("cold", "warm")}
         for r in range(args.repeat):
             for j in jobs:
                 out = work / f"out-j{j}-r{r}"
                 for kind in ("cold", "warm"):
-                    res = run_once(catalog, out, j)
+                    res = run_once(catalog, out, j, env)
                     results[j, kind].append(res)
                     print(f"  run {r + 1}/{args.repeat} jobs={j} {kind}: {res['wall']:.1f} s "
                           f"(analysis {res['analysis']:.1f} s, reports {res['report']:.1f} s, "
@@ -131,26 +144,37 @@ def main() -> None:
                 if args.keep:
                     shutil.copytree(out, Path(args.keep) / out.name, dirs_exist_ok=True)
                 shutil.rmtree(out)
-        print_table(args, catalog, jobs, results, started)
+        print_table(args, catalog, jobs, results, started, version)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
 
+def _git(*a) -> str:
+    return subprocess.run(["git", "-C", str(ROOT), *a], capture_output=True, text=True).stdout.strip()
+
+
 def code_version() -> str:
-    """The checkout's commit, and whether analyzer/ had uncommitted changes (the CLI runs
-    whatever is on disk when each run starts)."""
-    def git(*a):
-        return subprocess.run(["git", "-C", str(ROOT), *a], capture_output=True, text=True).stdout.strip()
-    head = git("rev-parse", "--short", "HEAD") or "unknown"
-    return head + (" + uncommitted changes in analyzer/" if git("status", "--porcelain", "--", "analyzer") else "")
+    """The checkout's commit, and whether analyzer/ has uncommitted changes (with --live the
+    CLI runs whatever is on disk when each run starts)."""
+    head = _git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + (" + uncommitted changes in analyzer/" if _git("status", "--porcelain", "--", "analyzer") else "")
 
 
-def print_table(args, catalog: Path, jobs: list, results: dict, started: str) -> None:
+def snapshot(folder: Path) -> str:
+    """Extract the committed HEAD's analyzer/ package into ``folder``; its commit."""
+    head = _git("rev-parse", "--short", "HEAD")
+    folder.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", head, "analyzer"], capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    return f"{head} (snapshot of the committed HEAD)"
+
+
+def print_table(args, catalog: Path, jobs: list, results: dict, started: str, version: str) -> None:
     n = args.parts if not args.catalog else results[jobs[0], "cold"][0]["computed"]
     scale = 1000 / n  # targets are for 1,000 parts
     print(f"catalog throughput: {n} parts ({catalog}), {args.repeat} repeat(s); "
           f"median (min-max) over repeats; {os.cpu_count()} cores")
-    print(f"started {started}, analyzer {code_version()} at the end")
+    print(f"started {started}, analyzer {version}")
     print(f"{'figure':<34} {'jobs':>4}  {'measured':<24} target")
     for j in jobs:
         for kind in ("cold", "warm"):
