@@ -20,16 +20,17 @@ from pypdf import PdfWriter
 
 from . import figures as fg
 from .model import PartView, RunView
-from .sheets import clip, new_figure
+from .sheets import DPI, clip, new_figure
 
 A4 = (8.27, 11.69)
 #: Fixed metadata (no creation date) so the same results give the same pages.
 METADATA = {"Creator": "analyzer", "Producer": "analyzer (matplotlib, pypdf)", "CreationDate": None}
 #: Parts listed on the summary page; the rest are in index.html.
 SUMMARY_ROWS = 60
-#: Figure slots of the part pages, (left, bottom, width, height) in page fractions.
-VIEWS_SLOT, SPECTRUM_SLOT = (0.04, 0.64, 0.92, 0.27), (0.04, 0.355, 0.92, 0.28)
-CLASSES_SLOT, GRAPHS_SLOT = (0.04, 0.375, 0.92, 0.535), (0.04, 0.215, 0.92, 0.15)
+#: Part pages flow from the top (inches): figures at their own size or smaller, centred,
+#: at most WIDTH wide and as tall as their slot allows; the text follows them.
+TOP, GAP, WIDTH = 1.0, 0.15, A4[0] - 0.7
+VIEWS_MAX_H, SPECTRUM_MAX_H, CLASSES_MAX_H, GRAPHS_MAX_H = 3.2, 3.4, 5.9, 2.2
 
 
 def pages_for(rows) -> int:
@@ -105,19 +106,20 @@ def assemble(parts: list, path: Path, title: str) -> Path:
 
 
 class _Slot:
-    """An axes showing one PNG figure, scaled to fit its slot, unresampled in the PDF."""
+    """An axes showing one PNG figure, unresampled in the PDF (the viewer scales it)."""
 
-    def __init__(self, fig, rect):
-        self.ax = fig.add_axes(rect)
+    def __init__(self, fig):
+        self.ax = fig.add_axes((0, 0, 1, 1))
         self.ax.set_axis_off()
-        self.ax.set_anchor("N")
         self.image = self.ax.imshow(np.zeros((1, 1), dtype=np.uint8), cmap="gray", vmin=0, vmax=255,
                                     interpolation="none")
 
-    def show(self, png: Path | None) -> None:
+    def show(self, png: Path | None, top: float, max_h: float) -> float:
+        """Show ``png`` (or nothing) with its top ``top`` inches below the page's; returns
+        where the next thing goes."""
         self.ax.set_visible(png is not None)
         if png is None:
-            return
+            return top
         with Image.open(png) as im:
             data = np.asarray(im.convert("L"))
         h, w = data.shape
@@ -125,6 +127,11 @@ class _Slot:
         self.image.set_extent((-0.5, w - 0.5, h - 0.5, -0.5))
         self.ax.set_xlim(-0.5, w - 0.5)
         self.ax.set_ylim(h - 0.5, -0.5)
+        scale = min(1.0, WIDTH * DPI / w, max_h * DPI / h)
+        w_in, h_in = w * scale / DPI, h * scale / DPI
+        page_w, page_h = A4
+        self.ax.set_position(((page_w - w_in) / 2 / page_w, 1 - (top + h_in) / page_h, w_in / page_w, h_in / page_h))
+        return top + h_in + GAP
 
 
 class Booklet:
@@ -133,12 +140,12 @@ class Booklet:
     def __init__(self):
         self.page1 = new_figure(A4)
         self.head1 = page_header(self.page1)
-        self.views, self.spectrum = _Slot(self.page1, VIEWS_SLOT), _Slot(self.page1, SPECTRUM_SLOT)
-        self.text1 = self.page1.text(0.05, 0.34, "", fontsize=7.5, family="monospace", va="top")
+        self.views, self.spectrum = _Slot(self.page1), _Slot(self.page1)
+        self.text1 = self.page1.text(0.05, 0, "", fontsize=7.5, family="monospace", va="top")
         self.page2 = new_figure(A4)
         self.head2 = page_header(self.page2)
-        self.classes, self.graphs = _Slot(self.page2, CLASSES_SLOT), _Slot(self.page2, GRAPHS_SLOT)
-        self.text2 = self.page2.text(0.05, 0.2, "", fontsize=7.5, family="monospace", va="top")
+        self.classes, self.graphs = _Slot(self.page2), _Slot(self.page2)
+        self.text2 = self.page2.text(0.05, 0, "", fontsize=7.5, family="monospace", va="top")
         self.text_page = new_figure(A4)
         self.text_head = page_header(self.text_page)
         self.text_body = self.text_page.text(0.05, 0.9, "", fontsize=9, va="top")
@@ -161,15 +168,15 @@ class Booklet:
             pdf.savefig(self.text_page)
             return 1
         set_header(self.head1, view.row.part, _subtitle(view))
-        self.views.show(images["views"])
-        self.spectrum.show(images["spectrum"])
+        top = self.spectrum.show(images["spectrum"], self.views.show(images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
+        self.text1.set_y(1 - top / A4[1])
         self.text1.set_text(_operator_text(view))
         pdf.savefig(self.page1)
         graphs = images.get("graphs")
         set_header(self.head2, view.row.part, "class diagram, transition graphs, orientable faces"
                    if graphs else "class diagram, orientable faces")
-        self.classes.show(images["classes"])
-        self.graphs.show(graphs)
+        top = self.graphs.show(graphs, self.classes.show(images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
+        self.text2.set_y(1 - top / A4[1])
         self.text2.set_text(_orientable_text(view))
         pdf.savefig(self.page2)
         return 2
