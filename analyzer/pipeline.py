@@ -25,6 +25,7 @@ import json
 import os
 import pickle
 import select
+import shutil
 import signal
 import sys
 import time
@@ -333,6 +334,10 @@ def _remove_temp_files(out: Path) -> None:
     for folder in (out, out / "parts", out / ".cache"):
         for p in folder.glob(f".*{TMP_SUFFIX}"):
             p.unlink(missing_ok=True)
+    for p in (out / "assets").rglob(f".*{TMP_SUFFIX}") if (out / "assets").is_dir() else ():
+        p.unlink(missing_ok=True)
+    for scratch in out.glob(".report-*"):  # a killed render's working folder
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def _remove_stale(out: Path, stems: set, keys: set) -> None:
