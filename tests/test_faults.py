@@ -179,11 +179,13 @@ def test_a_part_over_the_memory_limit_is_stopped_and_reported(tmp_path):
 
 
 def test_a_huge_mesh_over_the_memory_limit_through_the_cli(tmp_path, capsys):
-    """The real analysis of 173k triangles needs about 100 MiB: refused under 40 MiB, the
-    small parts beside it are analysed as usual."""
+    """The real analysis of 691k triangles needs several hundred MiB for long enough that
+    the watchdog's 10 ms samples cannot miss it (173k triangles sometimes slipped through
+    between two samples on a loaded machine): refused under 40 MiB, the small parts beside
+    it are analysed as usual."""
     root = tmp_path / "cat"
     root.mkdir()
-    bf.big_stl(root, k=120)
+    bf.big_stl(root, k=240)
     bf.write_binary_stl(root / "box.stl", bf.box_triangles())
     out = tmp_path / "out"
     assert main(["run", str(root), "--out", str(out), "--no-report", "--jobs", "1", "--memory-limit", "40",
