@@ -199,17 +199,16 @@ def print_table(args, catalog: Path, jobs: list, results: dict, started: str, ve
             target = f">= {TARGETS['speedup']}x: {verdict(statistics.median(ratios) >= TARGETS['speedup'])}" \
                 if what == "wall" else ""
             print(f"{label + f' ({base}->{j} jobs)':<34} {j:>4}  {spread(ratios, '{:.2f}'):<24} {target}")
-    peaks_rss = [r["rss"] for rs in results.values() for r in rs]
-    peaks_pss = [r["pss"] for rs in results.values() for r in rs]
     for j in jobs:
-        rs = results[j, "cold"] + results[j, "warm"]
-        print(f"{'peak memory, tree PSS GiB':<34} {j:>4}  {spread([r['pss'] for r in rs], '{:.2f}'):<24} "
-              f"< {TARGETS['memory']:.0f} GiB: {verdict(max(r['pss'] for r in rs) < TARGETS['memory'])}")
-        print(f"{'peak memory, tree RSS sum GiB':<34} {j:>4}  {spread([r['rss'] for r in rs], '{:.2f}'):<24} "
-              f"(upper bound: shared pages counted per process)")
-    print(f"highest peak: PSS {max(peaks_pss):.2f} GiB, RSS sum {max(peaks_rss):.2f} GiB; "
-          f"load average at the starts {min(r['load'] for rs in results.values() for r in rs):.1f}-"
-          f"{max(r['load'] for rs in results.values() for r in rs):.1f}")
+        for kind in ("cold", "warm"):
+            rs = results[j, kind]
+            pss = [r["pss"] for r in rs]
+            print(f"{'peak memory, tree PSS GiB, ' + kind:<34} {j:>4}  {spread(pss, '{:.2f}'):<24} "
+                  f"< {TARGETS['memory']:.0f} GiB: {verdict(max(pss) < TARGETS['memory'])}")
+            print(f"{'  tree RSS sum GiB (upper bound)':<34} {j:>4}  {spread([r['rss'] for r in rs], '{:.2f}'):<24}")
+    loads = [r["load"] for rs in results.values() for r in rs]
+    print(f"load average (1 min) at the starts of the runs: {min(loads):.1f}-{max(loads):.1f} "
+          f"(other engineers' jobs on the same {os.cpu_count()} cores)")
 
 
 if __name__ == "__main__":
