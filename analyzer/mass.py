@@ -35,8 +35,3 @@ def center_of_mass(mesh: trimesh.Trimesh | None, faces: Faces, com=None) -> tupl
     )
     warnings.append(f"centre of mass estimated from the convex hull: {reason}")
     return faces.volume_centroid(), HULL, warnings
-
-
-def check_inside(faces: Faces, com: np.ndarray, tol: float = 1e-9) -> float:
-    """Smallest distance from ``com`` to a face plane (negative if it is outside the hull)."""
-    return float(-(faces.normals @ com + faces.offsets).max())
