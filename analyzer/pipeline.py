@@ -13,7 +13,12 @@
   initial faces, analyzer version): a re-run of an unchanged catalog recomputes nothing,
   and a killed run resumes, since each finished part is stored as soon as it arrives.
   Timeouts, memory-limit stops and crashes are not cached (they may be transient or
-  depend on the limits); deterministic errors are.
+  depend on the limits); deterministic errors are.  Beside the cache, an index records
+  for each part the summary row and the SHA-256 of the part file it made, with a digest
+  of what they depend on: a part whose inputs and part file are unchanged takes its row
+  from there, without reading its plan again.
+* The run holds summary rows, not plan documents: each document is written to its part
+  file as it arrives and dropped, so the run's memory does not grow with the catalog.
 * One run per results folder at a time (an advisory lock on ``OUT/.lock``, released by
   the system even if the run is killed).
 """
@@ -54,6 +59,9 @@ _PAGE = os.sysconf("SC_PAGE_SIZE")
 
 #: How many times a run starts its workers again after one of them was killed.
 _WORKER_RETRIES = 2
+
+#: The index beside the cache entries (see the module docstring and ``_reuse``).
+_INDEX = "parts-index.json"
 
 
 def _worker_deaths(backend: str) -> tuple:
@@ -266,6 +274,35 @@ def _cache_get(cache: Path, key: str) -> dict | None:
         return None
 
 
+def _context(key: str, spec: PartSpec, feeder) -> str:
+    """SHA-256 of what a part's file and summary row depend on besides its cached plan
+    (the cache key covers the plan's inputs; flags depend on the feeder, the document
+    on the part's id, file and notes)."""
+    inputs = [key, spec.id, spec.file, spec.notes, feeder.as_dict()]
+    return hashlib.sha256(json.dumps(inputs).encode("utf-8")).hexdigest()
+
+
+def _read_index(path: Path) -> dict:
+    try:
+        with open(path, encoding="utf-8") as f:
+            index = json.load(f)
+    except (OSError, ValueError):
+        return {}
+    return index if isinstance(index, dict) else {}
+
+
+def _reuse(out: Path, entry, context: str) -> dict | None:
+    """The summary row of an index entry made from the same inputs, if the part file it
+    names still holds the bytes it wrote; else None (the part is then rebuilt from its
+    cached plan, or analysed)."""
+    try:
+        if entry["context"] != context or _sha256(out / entry["row"]["json"]) != entry["text_sha256"]:
+            return None
+    except (OSError, KeyError, TypeError):
+        return None
+    return {**entry["row"], "cached": True}
+
+
 # -- the run --------------------------------------------------------------------------
 
 def _now() -> str:
@@ -346,7 +383,7 @@ def _remove_stale(out: Path, stems: set, keys: set) -> None:
         if p.suffix in (".json", ".html") and p.stem not in stems:
             p.unlink(missing_ok=True)
     for p in (out / ".cache").glob("*.json"):
-        if p.stem not in keys:
+        if p.stem not in keys and p.name != _INDEX:
             p.unlink(missing_ok=True)
 
 
@@ -378,23 +415,42 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         cache.mkdir(exist_ok=True)
         _remove_temp_files(out)
 
-        outcomes, shas, keys, todo = {}, {}, {}, []
+        row_of, shas, keys, contexts, todo = {}, {}, {}, {}, []
+        old_index, index = _read_index(cache / _INDEX), {}
+
+        def record(spec: PartSpec, outcome: dict, cached: bool, indexed: bool) -> None:
+            """Write the part's file and keep only its summary row (and index entry)."""
+            doc = part_document(spec, shas[spec.id], outcome, catalog.feeder)
+            text = write_part(out, doc)
+            row_of[spec.id] = summary_row(doc, catalog.feeder, cached, round(outcome["seconds"], 3))
+            if indexed:
+                index[spec.id] = {"context": contexts[spec.id], "row": row_of[spec.id],
+                                  "text_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
+
+        n_cached = 0
         for spec in catalog.parts:
             shas[spec.id] = ""
+            failed = None
             if spec.error:
-                outcomes[spec.id] = {"status": "error", "error": spec.error, "seconds": 0.0, "cached": False}
-                continue
-            try:
-                shas[spec.id] = _sha256(catalog.root / spec.file)
-            except FileNotFoundError:
-                outcomes[spec.id] = {"status": "error", "error": f"{spec.file}: no such file", "seconds": 0.0, "cached": False}
-                continue
-            except OSError as exc:
-                outcomes[spec.id] = {"status": "error", "error": f"{spec.file}: cannot be read ({exc.strerror})",
-                                     "seconds": 0.0, "cached": False}
+                failed = spec.error
+            else:
+                try:
+                    shas[spec.id] = _sha256(catalog.root / spec.file)
+                except FileNotFoundError:
+                    failed = f"{spec.file}: no such file"
+                except OSError as exc:
+                    failed = f"{spec.file}: cannot be read ({exc.strerror})"
+            if failed is not None:
+                record(spec, {"status": "error", "error": failed, "seconds": 0.0}, cached=False, indexed=False)
                 continue
             task = _task(catalog, spec, shas[spec.id])
             keys[spec.id] = cache_key(task)
+            contexts[spec.id] = _context(keys[spec.id], spec, catalog.feeder)
+            row = _reuse(out, old_index.get(spec.id), contexts[spec.id])
+            if row is not None:
+                row_of[spec.id], index[spec.id] = row, old_index[spec.id]
+                n_cached += 1
+                continue
             hit = _cache_get(cache, keys[spec.id])
             if hit is None and previous is not None:
                 # A nightly run into a fresh folder reuses the previous night's work.
@@ -402,14 +458,14 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
                 if hit is not None:
                     write_atomic(cache / f"{keys[spec.id]}.json", json.dumps(hit))
             if hit is not None:
-                outcomes[spec.id] = {**hit, "cached": True}
+                record(spec, hit, cached=True, indexed=True)
+                n_cached += 1
             else:
                 todo.append((spec.id, task))
 
         if backend == "loky" and _anon_bytes(os.getpid()) is None:
             print("warning: no /proc here: the per-part memory limit is not enforced", file=log, flush=True)
         specs = {s.id: s for s in catalog.parts}
-        n_cached = sum(1 for o in outcomes.values() if o.get("cached"))
         if n_cached:
             print(f"{n_cached} of {len(catalog.parts)} parts unchanged since the last run (cached)", file=log, flush=True)
         bar = _Progress(len(todo), log, progress)
@@ -421,10 +477,10 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
                 try:
                     for pid, outcome in parallel(calls) if pending else ():
                         del pending[pid]
-                        if outcome.pop("cacheable", False):
+                        cacheable = outcome.pop("cacheable", False)
+                        if cacheable:
                             write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # the document's key order
-                        outcomes[pid] = {**outcome, "cached": False}
-                        write_part(out, part_document(specs[pid], shas[pid], outcome, catalog.feeder))
+                        record(specs[pid], outcome, cached=False, indexed=cacheable)
                         bar.part(pid, outcome)
                     break
                 except _worker_deaths(backend) as exc:
@@ -436,19 +492,15 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
                 deaths = _WORKER_RETRIES + 1
                 outcome = {"status": "error", "seconds": 0.0, "error": f"not analysed: worker processes died {deaths} "
                            f"time{'s' if deaths > 1 else ''} during the run; run again to retry"}
-                outcomes[pid] = {**outcome, "cached": False}
+                record(specs[pid], outcome, cached=False, indexed=False)
                 bar.part(pid, outcome)
         finally:
             bar.close()
 
-        rows, docs = [], {}
-        for spec in catalog.parts:
-            o = outcomes[spec.id]
-            doc = docs[spec.id] = part_document(spec, shas[spec.id], o, catalog.feeder)
-            write_part(out, doc)
-            rows.append(summary_row(doc, catalog.feeder, o["cached"], round(o["seconds"], 3)))
+        rows = [row_of[spec.id] for spec in catalog.parts]
         # Cache entries of failed parts are kept too: the key set is what this run looked up.
         _remove_stale(out, {part_stem(s.id) for s in catalog.parts}, set(keys.values()))
+        write_atomic(cache / _INDEX, json.dumps(index, sort_keys=True))
         write_summary(out, rows)
 
         counts = {"ok": 0, "flagged": 0, "error": 0}

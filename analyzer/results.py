@@ -127,8 +127,11 @@ def write_run_manifest(out: Path, manifest: dict) -> None:
     write_atomic(out / "run.json", json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
 
 
-def write_part(out: Path, doc: dict) -> None:
-    write_if_changed(out / json_path(doc["part"]), dumps(doc))
+def write_part(out: Path, doc: dict) -> str:
+    """Write the part's document (canonical text, unless the file already holds it); the text."""
+    text = dumps(doc)
+    write_if_changed(out / json_path(doc["part"]), text)
+    return text
 
 
 def read_summary(out: Path) -> list:

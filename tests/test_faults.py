@@ -244,7 +244,8 @@ def test_sigkill_at_random_moments_then_resume(tmp_path):
     rng = random.Random(6)
     root = big_catalog(tmp_path / "big", n)
     out = tmp_path / "out"
-    cache = lambda: len(list((out / ".cache").glob("*.json")))  # noqa: E731  finished parts
+    # finished parts: the cache entries (named by their 64-hex-digit key; not the index beside them)
+    cache = lambda: len(list((out / ".cache").glob("?" * 64 + ".json")))  # noqa: E731
     finished = 0
     for kill in range(3):
         log = tmp_path / f"run{kill}.log"

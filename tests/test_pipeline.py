@@ -121,6 +121,48 @@ def test_same_bytes_for_any_jobs_rerun_recomputes_nothing_and_change_recomputes_
            {k: v for k, v in old.items() if k != "boxes__brick.json"}
 
 
+def summary_without_timing(out: Path) -> pd.DataFrame:
+    return pd.read_csv(out / "summary.csv", keep_default_na=False).drop(columns=["cached", "seconds"])
+
+
+def test_an_unchanged_part_takes_its_row_from_the_index_and_anything_changed_is_rebuilt(catalog_dir, tmp_path):
+    out = tmp_path / "out"
+    cold = run(catalog_dir, out, jobs=1)
+    clean, summary = part_files(out), summary_without_timing(out)
+    # Unreadable cache entries do not matter while the index vouches for the part files...
+    entries = sorted((out / ".cache").glob("?" * 64 + ".json"))
+    assert len(entries) == 6
+    saved = {p: p.read_bytes() for p in entries}
+    for p in entries:
+        p.write_text("not json")
+    warm = run(catalog_dir, out, jobs=1)
+    assert warm.computed == 0 and warm.cached == 6
+    assert part_files(out) == clean
+    pd.testing.assert_frame_equal(summary_without_timing(out), summary)
+    assert [r["seconds"] for r in warm.rows] == [r["seconds"] for r in cold.rows]  # the analysis' own times
+    for p, data in saved.items():
+        p.write_bytes(data)
+
+    # ...a part file edited by hand is rebuilt from its cached plan, not trusted,
+    coin = out / "parts" / "coin.json"
+    edited = coin.read_text().replace('"status": "ok"', '"status": "edited"')
+    assert edited != clean["coin.json"].decode()
+    coin.write_text(edited)
+    again = run(catalog_dir, out, jobs=1)
+    assert again.computed == 0 and part_files(out) == clean
+
+    # ...and a new feeder setting recomputes every part's flags, without analysing anything.
+    toml = catalog_dir / "catalog.toml"
+    toml.write_text(toml.read_text().replace("tilt_accuracy_deg = 0.5", "tilt_accuracy_deg = 20"))
+    strict = run(catalog_dir, out, jobs=1)
+    assert strict.computed == 0 and strict.cached == 6
+    fresh = tmp_path / "fresh"
+    run(catalog_dir, fresh, jobs=1)
+    assert part_files(out) == part_files(fresh) != clean
+    pd.testing.assert_frame_equal(summary_without_timing(out), summary_without_timing(fresh))
+    assert "window_too_narrow" in ";".join(r["flags"] for r in strict.rows)
+
+
 BAD_FILES = {
     "bad/empty.stl": b"",
     "bad/truncated.stl": None,  # filled in below from a real binary STL
