@@ -25,6 +25,7 @@ from functools import lru_cache
 from pathlib import Path, PurePosixPath
 
 from joblib import Parallel, delayed
+from joblib.externals.loky import get_reusable_executor
 
 from .. import __version__
 from .booklet import Booklet, assemble, pages_for, summary_text, write_summary
@@ -72,16 +73,24 @@ def digest(*pieces) -> str:
 def renderer_digest() -> str:
     """What else the files depend on: this package's code and templates and the versions
     of the libraries that draw and write them.  Part of every stamp, so that a changed
-    report (or matplotlib) redraws pages cached by the old one."""
+    report (or matplotlib, or qpdf) redraws pages cached by the old one."""
     import jinja2
     import matplotlib
     import PIL
-    import pypdf
+    import pikepdf
 
     here = Path(__file__).parent
     sources = sorted(p for p in here.rglob("*") if p.is_file() and p.suffix in (".py", ".html", ".css", ".js"))
-    return digest(__version__, matplotlib.__version__, PIL.__version__, pypdf.__version__, jinja2.__version__,
+    return digest(__version__, matplotlib.__version__, PIL.__version__, pikepdf.__version__,
+                  pikepdf.__libqpdf_version__, jinja2.__version__,
                   *(x for p in sources for x in (p.relative_to(here).as_posix(), p.read_bytes())))
+
+
+def release_workers() -> None:
+    """Stop joblib's idle reusable worker processes (the report's and any earlier
+    Parallel call's), which otherwise keep their memory until their idle timeout, on top
+    of the serial booklet assembly's.  The next Parallel call starts fresh ones."""
+    get_reusable_executor().shutdown(wait=True)
 
 
 def _stamp_path(out: Path, row: Row) -> Path:
@@ -191,6 +200,7 @@ def render_reports(out_dir, jobs: int = 1, pdf: str = "all") -> dict:
         booklet = out / "report.pdf"
         if not booklet.is_file() or not key_path.is_file() or key_path.read_text(encoding="utf-8") != key:
             key_path.unlink(missing_ok=True)
+            release_workers()
             tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
             try:
                 summary = write_summary(run, [r for r, _, _ in chosen], tmp / "summary.pdf")

@@ -1,56 +1,45 @@
 """The PDF design-review booklet: a summary page, then two pages per analysed part (one
-per failed part), with matplotlib's multi-page PDF backend.
+per failed part), written with the small page writer of ``analyzer.report.pdf``.
 
-The part pages show the very PNG figures of the part's HTML page (drawn once, read back
-from disk) beside vector text: drawing the figures a second time as PDF vectors cost
-more than drawing them at all.  Each part's pages are a small PDF of their own (cached
-beside the report, see ``analyzer.report``); ``assemble`` joins the summary page and
-the parts' PDFs in order with pypdf.
+The part pages show the very PNG figures of the part's HTML page, embedded as they are
+on disk (no decoding, no re-encoding), beside text in the PDF standard fonts (nothing
+embedded).  Each part's pages are a small PDF of their own (cached beside the report,
+see ``analyzer.report``); ``assemble`` joins the summary page and the parts' PDFs in
+order with pikepdf.
+
+Layout in inches from the page's top-left corner (the pdf module works in points).
 """
 from __future__ import annotations
 
-import os
 import textwrap
 from pathlib import Path
 
-import numpy as np
-from matplotlib.backends.backend_pdf import PdfPages
+import pikepdf
 from PIL import Image
-from pypdf import PdfWriter
 
 from . import figures as fg
 from .model import PartView, RunView
-from .sheets import DPI, clip, new_figure
+from .pdf import A4, Document, Page, monospace_chars, save
+from .sheets import DPI, clip
 
-A4 = (8.27, 11.69)
-#: Fixed metadata (no creation date) so the same results give the same pages.
-METADATA = {"Creator": "analyzer", "Producer": "analyzer (matplotlib, pypdf)", "CreationDate": None}
+PT = 72.0  # points per inch
+PAGE_W, PAGE_H = A4[0] / PT, A4[1] / PT
+CREATOR = "analyzer"
 #: Parts listed on the summary page; the rest are in index.html.
 SUMMARY_ROWS = 60
-#: Part pages flow from the top (inches): figures at their own size or smaller, centred,
-#: at most WIDTH wide and as tall as their slot allows; the text follows them.
-TOP, GAP, WIDTH = 1.0, 0.15, A4[0] - 0.7
+#: Left margin and the lowest a text line may reach (inches).
+MARGIN, BOTTOM = 0.05 * PAGE_W, PAGE_H - 0.4
+#: Part pages flow from the top: figures at their own size or smaller, centred, at most
+#: WIDTH wide and as tall as their slot allows; the text follows them.
+TOP, GAP, WIDTH = 1.0, 0.15, PAGE_W - 0.7
 VIEWS_MAX_H, SPECTRUM_MAX_H, CLASSES_MAX_H, GRAPHS_MAX_H = 3.2, 3.4, 5.9, 2.2
+#: Font sizes (points): page title, subtitle, summary table, part text, failure text.
+TITLE, SUBTITLE, SUMMARY, MONO, BODY = 13, 8, 7, 7.5, 9
 
 
 def pages_for(rows) -> int:
     """Pages the booklet will have for these rows (summary, 2 per ok part, 1 per failed)."""
     return 1 + sum(2 if r.status == "ok" else 1 for r in rows)
-
-
-def pdf_pages(path: Path) -> PdfPages:
-    return PdfPages(path, metadata=METADATA)
-
-
-def page_header(fig) -> tuple:
-    """The title and subtitle Text objects of a booklet page (filled by ``set_header``)."""
-    return (fig.text(0.05, 0.965, "", fontsize=13, fontweight="bold", va="top"),
-            fig.text(0.05, 0.94, "", fontsize=8, va="top", color="0.25"))
-
-
-def set_header(head: tuple, title: str, subtitle: str) -> None:
-    head[0].set_text(clip(title, 80))
-    head[1].set_text(clip(subtitle, 130))
 
 
 def _n(x) -> str:
@@ -84,102 +73,73 @@ def summary_text(run: RunView, rows) -> str:
 
 def write_summary(run: RunView, rows, path: Path) -> Path:
     """The booklet's first page: run, totals, flag counts and the parts it contains."""
-    fig = new_figure(A4)
-    set_header(page_header(fig), "Parts-feeder design review", f"catalog {run.run.get('catalog', '')}")
-    fig.text(0.05, 0.9, summary_text(run, rows), fontsize=7, va="top", family="monospace")
-    with pdf_pages(path) as pdf:
-        pdf.savefig(fig)
-    return path
+    doc = Document()
+    page = _header(doc.page(), "Parts-feeder design review", f"catalog {run.run.get('catalog', '')}")
+    _mono(page, 1.17, summary_text(run, rows), SUMMARY)
+    return doc.save(path, Creator=CREATOR)
 
 
 def assemble(parts: list, path: Path, title: str) -> Path:
-    """Concatenate the PDFs ``parts`` (in order) into ``path`` atomically."""
-    writer = PdfWriter()
-    for p in parts:
-        writer.append(str(p))
-    writer.add_metadata({"/Title": title, "/Creator": METADATA["Creator"]})
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        writer.write(fh)
-    os.replace(tmp, path)
-    return path
+    """Concatenate the PDFs ``parts`` (in order) into ``path`` atomically.  Each source is
+    closed once its pages are copied, so at most one is open at a time."""
+    with pikepdf.new() as out:
+        for p in parts:
+            with pikepdf.open(p) as src:
+                out.pages.extend(src.pages)
+        return save(out, path, Title=title, Creator=CREATOR)
 
 
-class _Slot:
-    """An axes showing one PNG figure, unresampled in the PDF (the viewer scales it)."""
+def _header(page: Page, title: str, subtitle: str) -> Page:
+    page.text(MARGIN * PT, 0.41 * PT, clip(title, 70), "Helvetica-Bold", TITLE)
+    page.text(MARGIN * PT, 0.70 * PT, clip(subtitle, 130), "Helvetica", SUBTITLE, grey=0.25)
+    return page
 
-    def __init__(self, fig):
-        self.ax = fig.add_axes((0, 0, 1, 1))
-        self.ax.set_axis_off()
-        self.image = self.ax.imshow(np.zeros((1, 1), dtype=np.uint8), cmap="gray", vmin=0, vmax=255,
-                                    interpolation="none")
 
-    def show(self, png: Path | None, top: float, max_h: float) -> float:
-        """Show ``png`` (or nothing) with its top ``top`` inches below the page's; returns
-        where the next thing goes."""
-        self.ax.set_visible(png is not None)
-        if png is None:
-            return top
-        with Image.open(png) as im:
-            data = np.asarray(im.convert("L"))
-        h, w = data.shape
-        self.image.set_data(data)
-        self.image.set_extent((-0.5, w - 0.5, h - 0.5, -0.5))
-        self.ax.set_xlim(-0.5, w - 0.5)
-        self.ax.set_ylim(h - 0.5, -0.5)
-        scale = min(1.0, WIDTH * DPI / w, max_h * DPI / h)
-        w_in, h_in = w * scale / DPI, h * scale / DPI
-        page_w, page_h = A4
-        self.ax.set_position(((page_w - w_in) / 2 / page_w, 1 - (top + h_in) / page_h, w_in / page_w, h_in / page_h))
-        return top + h_in + GAP
+def _mono(page: Page, top: float, text: str, size: float) -> None:
+    """Courier text from ``top`` (inches), each line clipped to the page's width."""
+    n = monospace_chars((PAGE_W - 2 * MARGIN) * PT, size)
+    page.text(MARGIN * PT, top * PT, "\n".join(clip(line, n) for line in text.split("\n")), "Courier", size,
+              bottom=BOTTOM * PT)
+
+
+def _figure(page: Page, png: Path | None, top: float, max_h: float) -> float:
+    """Place ``png`` (or nothing) centred with its top ``top`` inches below the page's, at
+    its own size (DPI pixels per inch) or smaller to fit WIDTH x ``max_h``; returns where
+    the next thing goes."""
+    if png is None:
+        return top
+    with Image.open(png) as im:
+        w, h = im.size
+    scale = min(1.0, WIDTH * DPI / w, max_h * DPI / h)
+    w_in, h_in = w * scale / DPI, h * scale / DPI
+    page.image(png, (PAGE_W - w_in) / 2 * PT, top * PT, w_in * PT, h_in * PT)
+    return top + h_in + GAP
 
 
 class Booklet:
-    """Reusable page figures for the parts' booklet pages (``write_part``)."""
-
-    def __init__(self):
-        self.page1 = new_figure(A4)
-        self.head1 = page_header(self.page1)
-        self.views, self.spectrum = _Slot(self.page1), _Slot(self.page1)
-        self.text1 = self.page1.text(0.05, 0, "", fontsize=7.5, family="monospace", va="top")
-        self.page2 = new_figure(A4)
-        self.head2 = page_header(self.page2)
-        self.classes, self.graphs = _Slot(self.page2), _Slot(self.page2)
-        self.text2 = self.page2.text(0.05, 0, "", fontsize=7.5, family="monospace", va="top")
-        self.text_page = new_figure(A4)
-        self.text_head = page_header(self.text_page)
-        self.text_body = self.text_page.text(0.05, 0.9, "", fontsize=9, va="top")
+    """Writes parts' booklet pages (``write_part``).  Holds nothing: the renderer makes
+    one per worker, as it does the figures."""
 
     def write_part(self, view: PartView, images: dict, path: Path) -> int:
         """Write the part's booklet pages to the PDF ``path`` (atomically) from its PNG
         figures ``images`` ({kind: Path}); returns the number of pages."""
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with pdf_pages(tmp) as pdf:
-            pages = self._draw(view, images, pdf)
-        os.replace(tmp, path)
-        return pages
-
-    def _draw(self, view: PartView, images: dict, pdf) -> int:
+        doc = Document()
         if not view.ok:
-            set_header(self.text_head, view.row.part, "analysis failed")
+            page = _header(doc.page(), view.row.part, "analysis failed")
             src = (view.doc.get("source") or {}).get("file", "")
-            self.text_body.set_text("Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
-                                    + f"\n\nSource file: {src}")
-            pdf.savefig(self.text_page)
-            return 1
-        set_header(self.head1, view.row.part, _subtitle(view))
-        top = self.spectrum.show(images["spectrum"], self.views.show(images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
-        self.text1.set_y(1 - top / A4[1])
-        self.text1.set_text(_operator_text(view))
-        pdf.savefig(self.page1)
-        graphs = images.get("graphs")
-        set_header(self.head2, view.row.part, "class diagram, transition graphs, orientable faces"
-                   if graphs else "class diagram, orientable faces")
-        top = self.graphs.show(graphs, self.classes.show(images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
-        self.text2.set_y(1 - top / A4[1])
-        self.text2.set_text(_orientable_text(view))
-        pdf.savefig(self.page2)
-        return 2
+            page.text(MARGIN * PT, 1.17 * PT, "Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
+                      + f"\n\nSource file: {src}", "Helvetica", BODY, bottom=BOTTOM * PT)
+        else:
+            page = _header(doc.page(), view.row.part, _subtitle(view))
+            top = _figure(page, images["spectrum"], _figure(page, images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
+            _mono(page, top, _operator_text(view), MONO)
+            graphs = images.get("graphs")
+            page = _header(doc.page(), view.row.part, "class diagram, transition graphs, orientable faces"
+                           if graphs else "class diagram, orientable faces")
+            top = _figure(page, graphs, _figure(page, images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
+            _mono(page, top, _orientable_text(view), MONO)
+        doc.save(path, Creator=CREATOR)
+        return len(doc.pages)
 
 
 def _subtitle(view: PartView) -> str:

@@ -1,0 +1,181 @@
+"""A small PDF page writer on pikepdf: A4 pages of text and PNG images.
+
+It exists for two things no PDF library does together: placing a PNG without decoding
+it, and text without embedding a font.  A PNG's IDAT data *is* a valid PDF image stream
+(/FlateDecode with the PNG predictors, /Predictor 15), so an 8-bit greyscale or RGB PNG
+goes into the PDF byte for byte; matplotlib, fpdf2 and reportlab decode the pixels and
+deflate them again.  Text is set in the PDF standard-14 fonts (Helvetica, Helvetica-Bold,
+Courier), which every viewer has, so nothing is embedded; Courier's advance is exactly
+0.6 em, so monospace columns and clipping are exact.
+
+Coordinates are PDF points (1/72 inch) from the page's top-left corner, y downwards.
+Output is deterministic: fixed metadata (no dates) and a document id derived from the
+content.
+"""
+from __future__ import annotations
+
+import io
+import os
+import struct
+import unicodedata
+import zlib
+from pathlib import Path
+
+import pikepdf
+from PIL import Image
+
+#: A4 in points.
+A4 = (595.276, 841.89)
+#: Resource names of the fonts (standard 14, WinAnsiEncoding, not embedded).
+FONTS = {"Helvetica": "/F1", "Helvetica-Bold": "/F2", "Courier": "/F3"}
+#: Courier's advance width (em) and where a line's baseline sits below its top (em).
+COURIER_ADVANCE, ASCENT = 0.6, 0.8
+#: Line spacing as a multiple of the font size (matplotlib's default, as before).
+LEADING = 1.2
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def monospace_chars(width: float, size: float) -> int:
+    """How many Courier characters of ``size`` points fit in ``width`` points."""
+    return int(width // (COURIER_ADVANCE * size))
+
+
+def pdf_string(text: str) -> bytes:
+    """``text`` as the bytes of a PDF literal string in WinAnsiEncoding (cp1252), parentheses
+    and backslashes escaped.  A character cp1252 lacks becomes its NFKD decomposition's
+    encodable part (ő -> o) or, if none, '?'; control characters become spaces."""
+    try:
+        raw = text.encode("cp1252")
+    except UnicodeEncodeError:
+        raw = b"".join(_char(c) for c in text)
+    raw = bytes(b if b >= 0x20 else 0x20 for b in raw)
+    return raw.replace(b"\\", b"\\\\").replace(b"(", b"\\(").replace(b")", b"\\)")
+
+
+def _char(c: str) -> bytes:
+    try:
+        return c.encode("cp1252")
+    except UnicodeEncodeError:
+        return unicodedata.normalize("NFKD", c).encode("cp1252", "ignore") or b"?"
+
+
+def png_image(pdf: pikepdf.Pdf, path: Path) -> pikepdf.Stream:
+    """An image XObject of the PNG ``path``: its IDAT bytes as they are for 8-bit greyscale
+    or RGB, non-interlaced, without transparency (our figures, see sheets.atomic_png);
+    anything else decoded by PIL, composited on white, deflated."""
+    data = Path(path).read_bytes()
+    if data[:8] != PNG_SIGNATURE:
+        raise ValueError(f"{path}: not a PNG file")
+    header, idat, pos = None, [], 8
+    while pos + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat.append(body)
+        elif kind == b"tRNS":
+            header = None  # transparency: let PIL composite it
+            break
+        elif kind == b"IEND":
+            break
+        pos += 12 + length
+    if header is not None:
+        width, height, depth, colour, _, _, interlace = header
+        if depth == 8 and colour in (0, 2) and not interlace:
+            colours = 1 if colour == 0 else 3
+            parms = pikepdf.Dictionary(Predictor=15, Colors=colours, BitsPerComponent=8, Columns=width)
+            return _image(pdf, b"".join(idat), width, height, colours, pikepdf.Name.FlateDecode, parms)
+    with Image.open(io.BytesIO(data)) as im:
+        grey = im.mode in ("1", "L", "LA", "I", "I;16", "I;16B", "F")
+        flat = Image.new("RGBA", im.size, "white")
+        flat.alpha_composite(im.convert("RGBA"))
+        flat = flat.convert("L" if grey else "RGB")
+    return _image(pdf, zlib.compress(flat.tobytes()), flat.width, flat.height, 1 if grey else 3,
+                  pikepdf.Name.FlateDecode, None)
+
+
+def _image(pdf, encoded: bytes, width: int, height: int, colours: int, filt, parms) -> pikepdf.Stream:
+    image = pikepdf.Stream(pdf, b"")
+    image.write(encoded, filter=filt, decode_parms=parms)
+    image.Type, image.Subtype = pikepdf.Name.XObject, pikepdf.Name.Image
+    image.Width, image.Height, image.BitsPerComponent = width, height, 8
+    image.ColorSpace = pikepdf.Name.DeviceGray if colours == 1 else pikepdf.Name.DeviceRGB
+    return image
+
+
+def _num(x: float) -> bytes:
+    """A number for a content stream: at most 3 decimals, no exponent (deterministic)."""
+    return (b"%.3f" % x).rstrip(b"0").rstrip(b".")
+
+
+class Page:
+    """One page's drawing operations; made by ``Document.page``."""
+
+    def __init__(self, doc: "Document"):
+        self.doc, self.ops, self.images = doc, [], {}
+
+    def text(self, x: float, top: float, text: str, font: str = "Helvetica", size: float = 10,
+             grey: float = 0.0, bottom: float | None = None) -> float:
+        """Lines of ``text`` (split at newlines) from ``x``, the first one's top at ``top``;
+        lines that would reach below ``bottom`` give way to one '…' line.  Returns the top
+        of the next line."""
+        lines = text.split("\n")
+        step = LEADING * size
+        if bottom is not None:
+            fit = max(1, int((bottom - top - ASCENT * size) // step) + 1)
+            if len(lines) > fit:
+                lines = lines[:fit - 1] + [f"… ({len(lines) - fit + 1} more lines)"]
+        baseline = self.doc.size[1] - top - ASCENT * size
+        ops = [b"q %s g BT %s %s Tf %s TL %s %s Td" % (_num(grey), FONTS[font].encode(), _num(size), _num(step),
+                                                         _num(x), _num(baseline))]
+        ops += [b"(%s) %s" % (pdf_string(line), b"Tj" if i == 0 else b"'") for i, line in enumerate(lines)]
+        self.ops.append(b"\n".join(ops) + b" ET Q")
+        return top + step * len(lines)
+
+    def image(self, png: Path, x: float, top: float, width: float, height: float) -> None:
+        """The PNG ``png`` in the box ``width`` x ``height`` with its top-left corner at (x, top)."""
+        name = f"/Im{len(self.images)}"
+        self.images[name] = png_image(self.doc.pdf, png)
+        y = self.doc.size[1] - top - height
+        self.ops.append(b"q %s 0 0 %s %s %s cm %s Do Q" % (_num(width), _num(height), _num(x), _num(y), name.encode()))
+
+
+class Document:
+    """Pages added with ``page()``, written with ``save``."""
+
+    def __init__(self, size: tuple = A4):
+        self.pdf, self.size, self.pages = pikepdf.new(), size, []
+        fonts = {name: self.pdf.make_indirect(pikepdf.Dictionary(
+            Type=pikepdf.Name.Font, Subtype=pikepdf.Name.Type1, BaseFont=pikepdf.Name("/" + font),
+            Encoding=pikepdf.Name.WinAnsiEncoding)) for font, name in FONTS.items()}
+        self.fonts = pikepdf.Dictionary(fonts)
+
+    def page(self) -> Page:
+        page = Page(self)
+        self.pages.append(page)
+        return page
+
+    def save(self, path: Path, **info: str) -> Path:
+        """Write the pages to ``path`` atomically; ``info``: document information entries
+        (Title=..., Creator=...)."""
+        for page in self.pages:
+            resources = pikepdf.Dictionary(Font=self.fonts)
+            if page.images:
+                resources.XObject = pikepdf.Dictionary(page.images)
+            self.pdf.pages.append(pikepdf.Page(pikepdf.Dictionary(
+                Type=pikepdf.Name.Page, MediaBox=[0, 0, *self.size], Resources=resources,
+                Contents=pikepdf.Stream(self.pdf, b"\n".join(page.ops)))))
+        return save(self.pdf, path, **info)
+
+
+def save(pdf: pikepdf.Pdf, path: Path, **info: str) -> Path:
+    """Save ``pdf`` to ``path`` atomically and deterministically, with the document
+    information ``info`` and nothing else (no dates, no producer)."""
+    for key, value in info.items():
+        pdf.docinfo[f"/{key}"] = value
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pdf.save(tmp, deterministic_id=True)
+    os.replace(tmp, path)
+    return path
