@@ -1,0 +1,214 @@
+"""The PDF booklet and its page writer (analyzer/report/pdf.py): figures embedded with the
+very pixels of their PNG files, text that pdftotext reads back on the right pages, odd
+part names (non-Latin, parentheses, backslashes) that still give a valid PDF, and the
+layout rules (figures never upscaled, centred, text kept above the bottom margin)."""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pikepdf
+import pytest
+from PIL import Image
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from report_fixtures import ERROR_PART, build_results, fixture_parts  # noqa: E402
+
+from analyzer.report import render_reports  # noqa: E402
+from analyzer.report.booklet import DPI, PAGE_W, WIDTH, assemble  # noqa: E402
+from analyzer.report.model import load_run  # noqa: E402
+from analyzer.report.pdf import Document, pdf_string  # noqa: E402
+from analyzer.shapes import box  # noqa: E402
+
+#: Non-cp1252 letters (ő, Ω, 部品), one with a cp1252 NFKD base (ő -> o), and the three
+#: characters a PDF string must escape.
+ODD = "Zürich (v2) \\ ő-bracket Ω 部品"
+ODD_IN_PDF = "Zürich (v2) \\ o-bracket ? ??"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    parts = [p for p in fixture_parts() if p[0] in ("demo/split_coin", "blocks/box_1x2x3")]
+    parts.append((ODD, box(1.0, 1.5, 2.5), None, None))
+    out = build_results(tmp_path_factory.mktemp("booklet"), parts=parts)
+    render_reports(out, jobs=1, pdf="all")
+    return out
+
+
+def pdftotext_pages(path: Path) -> list:
+    exe = shutil.which("pdftotext")
+    if exe is None:
+        pytest.skip("pdftotext (poppler-utils) is not installed")
+    text = subprocess.run([exe, "-enc", "UTF-8", str(path), "-"], check=True, capture_output=True, timeout=120).stdout
+    return text.decode("utf-8").split("\f")[:-1]
+
+
+def documents(out: Path) -> list:
+    """(row, part document, booklet stamp) of every part, in booklet order."""
+    rows = load_run(out).rows
+    stamps = [json.loads((out / "assets" / Path(r.json).with_suffix(".key")).read_text()) for r in rows]
+    return [(r, json.loads((out / r.json).read_text()), s) for r, s in zip(rows, stamps)]
+
+
+def page_images(pdf_path: Path) -> list:
+    """Per page, the decoded image XObjects in the order they were placed (Im0, Im1, ...)."""
+    with pikepdf.open(pdf_path) as pdf:
+        pages = []
+        for page in pdf.pages:
+            xobjects = page.Resources.get("/XObject", {})
+            names = sorted(xobjects.keys(), key=lambda n: int(n[3:]))
+            pages.append([pikepdf.PdfImage(xobjects[n]).as_pil_image() for n in names])
+        return pages
+
+
+def pixels(im: Image.Image) -> np.ndarray:
+    return np.asarray(im)
+
+
+def test_figures_are_embedded_pixel_identical_to_their_png_files(results):
+    for row, doc, stamp in documents(results):
+        if doc["status"] != "ok":
+            continue
+        kinds = [["views", "spectrum"], ["classes", "graphs"]]
+        pages = page_images(results / stamp["pdf"])
+        assert len(pages) == 2
+        for page, names in zip(pages, kinds):
+            pngs = [results / stamp["images"][k] for k in names if k in stamp["images"]]
+            assert len(page) == len(pngs) >= 1, row.part
+            for im, png in zip(page, pngs):
+                with Image.open(png) as ref:
+                    assert im.mode == ref.mode == "L"
+                    assert np.array_equal(pixels(im), pixels(ref)), (row.part, png.name)
+
+
+def test_a_greyscale_png_goes_in_unchanged(tmp_path):
+    """The fast path copies the PNG's compressed data: the image stream's raw bytes are a
+    piece of the PNG file."""
+    rng = np.random.default_rng(1)
+    for mode, shape in (("L", (40, 70)), ("RGB", (30, 50, 3))):
+        png = tmp_path / f"{mode}.png"
+        Image.fromarray(rng.integers(0, 256, shape, dtype=np.uint8), mode).save(png, compress_level=3)
+        doc = Document()
+        doc.page().image(png, 10, 10, 100, 60)
+        pdf_path = doc.save(tmp_path / f"{mode}.pdf")
+        with pikepdf.open(pdf_path) as pdf:
+            xobj = pdf.pages[0].Resources.XObject["/Im0"]
+            assert xobj.DecodeParms.Predictor == 15
+            assert xobj.read_raw_bytes() in png.read_bytes()
+        (im,), = page_images(pdf_path)
+        with Image.open(png) as ref:
+            assert im.mode == mode and np.array_equal(pixels(im), pixels(ref))
+
+
+def test_other_pngs_are_decoded_and_flattened_on_white(tmp_path):
+    rng = np.random.default_rng(2)
+    rgb = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    alpha = np.where(rng.random((20, 30)) < 0.5, 0, 255).astype(np.uint8)
+    Image.fromarray(np.dstack([rgb, alpha]), "RGBA").save(tmp_path / "rgba.png")
+    grey = rng.integers(0, 256, (20, 30), dtype=np.uint8)
+    Image.fromarray(np.dstack([grey, alpha]), "LA").save(tmp_path / "la.png")
+    palette = Image.fromarray(rgb, "RGB").quantize(16)
+    palette.save(tmp_path / "p.png")
+    expected = {
+        "rgba.png": np.where(alpha[..., None] == 255, rgb, 255),
+        "la.png": np.where(alpha == 255, grey, 255),
+        "p.png": np.asarray(palette.convert("RGB")),
+    }
+    doc = Document()
+    for i, name in enumerate(expected):
+        doc.page().image(tmp_path / name, 10, 10, 60, 40)
+    pages = page_images(doc.save(tmp_path / "fallback.pdf"))
+    for (im,), (name, want) in zip(pages, expected.items()):
+        assert np.array_equal(pixels(im), want), name
+
+
+def test_pdf_strings_are_escaped_and_degrade_to_cp1252():
+    assert pdf_string("a(b)\\c") == b"a\\(b\\)\\\\c"
+    assert pdf_string("é ő → 部") == "é o ? ?".encode("cp1252")
+    assert pdf_string("50°–60° ×2 …") == "50°–60° ×2 …".encode("cp1252")
+
+
+def test_pages_and_text_where_they_belong(results):
+    docs = documents(results)
+    pages = pdftotext_pages(results / "report.pdf")
+    assert len(pages) == 1 + sum(2 if d["status"] == "ok" else 1 for _, d, _ in docs)
+    assert "Parts-feeder design review" in pages[0]
+    assert ERROR_PART in pages[0] and ODD_IN_PDF in pages[0]
+    at = 1
+    for row, doc, _ in docs:
+        name = ODD_IN_PDF if row.part == ODD else row.part
+        if doc["status"] != "ok":
+            assert name in pages[at] and doc["error"] in pages[at]
+            at += 1
+            continue
+        first, second = pages[at], pages[at + 1]
+        at += 2
+        assert name in first and name in second
+        for flag in doc["flags"]:
+            assert flag["code"] in first, (row.part, flag["code"])
+        for o in doc["orientable_faces"]:
+            assert all(f"{t:.2f}°" in second for t in o["tilts_deg"]), row.part
+        if len(doc["orientable_faces"]) == 1:  # the only single-face strategy is the operator's
+            assert all(f"{t:.2f}°" in first for t in doc["orientable_faces"][0]["tilts_deg"]), row.part
+    assert at == len(pages)
+
+
+def test_odd_names_give_valid_pdfs(results):
+    for path in [results / "report.pdf", *(results / "assets").rglob("*.pdf")]:
+        with pikepdf.open(path) as pdf:
+            assert pdf.check_pdf_syntax() == [], path.name
+            assert str(pdf.docinfo.Creator) == "analyzer" and "/CreationDate" not in pdf.docinfo
+    with pikepdf.open(results / "report.pdf") as pdf:
+        assert str(pdf.docinfo.Title).startswith("Design review")
+
+
+def placements(pdf_path: Path) -> list:
+    """Per page, the (width, height, x) of each image placement (its cm operator), points."""
+    with pikepdf.open(pdf_path) as pdf:
+        return [[tuple(float(v) for v in (ops[0], ops[3], ops[4])) for ops, op in pikepdf.parse_content_stream(page)
+                 if str(op) == "cm"] for page in pdf.pages]
+
+
+def test_figures_are_centred_never_upscaled_and_within_the_width(results):
+    checked = 0
+    for row, doc, stamp in documents(results):
+        if doc["status"] != "ok":
+            continue
+        kinds = [["views", "spectrum"], ["classes", "graphs"]]
+        for page, names in zip(placements(results / stamp["pdf"]), kinds):
+            pngs = [results / stamp["images"][k] for k in names if k in stamp["images"]]
+            for (w, h, x), png in zip(page, pngs):
+                with Image.open(png) as im:
+                    px_w, px_h = im.size
+                assert w <= WIDTH * 72 + 1e-3 and w <= px_w / DPI * 72 + 1e-3
+                assert w / px_w == pytest.approx(h / px_h, rel=1e-3)  # aspect kept
+                assert x + w / 2 == pytest.approx(PAGE_W * 72 / 2, abs=1e-2)
+                checked += 1
+    assert checked >= 6
+
+
+def test_long_text_stops_above_the_bottom_margin(tmp_path):
+    doc = Document()
+    page = doc.page()
+    end = page.text(30, 100, "\n".join(f"line {i}" for i in range(500)), "Courier", 10, bottom=800)
+    assert end <= 800 + 12
+    text = pdftotext_pages(doc.save(tmp_path / "long.pdf"))[0]
+    assert "line 0" in text and "line 499" not in text and "more lines)" in text
+
+
+def test_assemble_keeps_order_pages_and_title(tmp_path):
+    parts = []
+    for i in range(3):
+        doc = Document()
+        for j in range(i + 1):
+            doc.page().text(50, 50, f"document {i} page {j}")
+        parts.append(doc.save(tmp_path / f"d{i}.pdf"))
+    out = assemble(parts, tmp_path / "all.pdf", "A title (with parens)")
+    with pikepdf.open(out) as pdf:
+        assert len(pdf.pages) == 6 and str(pdf.docinfo.Title) == "A title (with parens)"
+        assert pdf.check_pdf_syntax() == []
+    assert [p.strip() for p in pdftotext_pages(out)] == [f"document {i} page {j}" for i in range(3) for j in range(i + 1)]
