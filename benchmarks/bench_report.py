@@ -8,12 +8,20 @@ pdf="all" (plus the booklet), printing wall-clock seconds per part of each: cold
 report file removed first, the best of --repeat renders) and warm (rendered again with
 nothing changed, which redraws nothing).  With --copies K every part document is listed
 K times under new ids, to see the steady per-part cost of a big catalog once worker
-start-up is amortised.  Prints figures only; nothing is asserted.
+start-up is amortised.  With --jobs 1 everything renders in this process, so its CPU
+time (robust to other load on the machine) is printed too.  Then the booklet's size, and
+the cost of joining it alone: ``assemble`` of the part PDFs in a fresh process, its time
+and its peak RSS.  Prints figures only; nothing is asserted.
+
+Runs the ``analyzer`` on the path, so ``PYTHONPATH=SNAPSHOT`` measures another version
+(``git archive REV | tar -x -C SNAPSHOT``).
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import json
+import resource
 import shutil
 import subprocess
 import sys
@@ -50,10 +58,33 @@ def clear_reports(out: Path) -> None:
         p.unlink(missing_ok=True)
 
 
-def timed(out: Path, jobs: int, pdf: str) -> float:
-    t = time.perf_counter()
+def timed(out: Path, jobs: int, pdf: str) -> tuple:
+    """Wall-clock and this process's CPU seconds of one render."""
+    t, c = time.perf_counter(), time.process_time()
     render_reports(out, jobs=jobs, pdf=pdf)
-    return time.perf_counter() - t
+    return time.perf_counter() - t, time.process_time() - c
+
+
+ASSEMBLE = """
+import json, resource, sys, time
+from pathlib import Path
+from analyzer.report.booklet import assemble
+parts = [Path(p) for p in json.loads(sys.argv[1])]
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t = time.perf_counter()
+assemble(parts, Path(sys.argv[2]), "benchmark")
+print(json.dumps([time.perf_counter() - t, before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss]))
+"""
+
+
+def assemble_cost(out: Path) -> tuple:
+    """(part PDFs, seconds, peak RSS MiB before and after) of joining every part PDF of
+    ``out`` in a fresh process."""
+    parts = sorted(str(p) for p in (out / "assets").rglob("*.pdf"))
+    proc = subprocess.run([sys.executable, "-c", ASSEMBLE, json.dumps(parts), str(out / "assembled.pdf")],
+                          check=True, capture_output=True, text=True)
+    seconds, before, after = json.loads(proc.stdout)
+    return len(parts), seconds, before / 1024, after / 1024
 
 
 def main() -> None:
@@ -79,19 +110,29 @@ def main() -> None:
         print(f"catalog {args.catalog}: {n} parts ({sum(r['status'] == 'ok' for r in rows)} ok), jobs {args.jobs}")
         print(f"  analyzer run --no-report     {run_s / n_run:7.3f} s/part wall   "
               f"(analysis alone {analysis / n_run:.3f} s/part, summed over workers)")
-        cold, warm = {}, {}
+        clear_reports(out)
+        timed(out, args.jobs, "all")  # not counted: first imports, font caches
+        cold, cpu, warm = {}, {}, {}
         for pdf in ("none", "all"):
             times = []
             for _ in range(args.repeat):
                 clear_reports(out)
                 times.append(timed(out, args.jobs, pdf))
-            cold[pdf] = min(times)
-            warm[pdf] = timed(out, args.jobs, pdf)
-        print(f"  report, HTML + PNG           {cold['none'] / n:7.3f} s/part wall")
-        print(f"  report, HTML + PNG + PDF     {cold['all'] / n:7.3f} s/part wall "
-              f"(PDF alone {(cold['all'] - cold['none']) / n:.3f} s/part)")
+            cold[pdf], cpu[pdf] = min(t[0] for t in times), min(t[1] for t in times)
+            warm[pdf] = timed(out, args.jobs, pdf)[0]
+        in_process = " (CPU {:.3f} s/part)" if args.jobs == 1 else ""
+        print(f"  report, HTML + PNG           {cold['none'] / n:7.3f} s/part wall" + in_process.format(cpu["none"] / n))
+        print(f"  report, HTML + PNG + PDF     {cold['all'] / n:7.3f} s/part wall" + in_process.format(cpu["all"] / n)
+              + f"; PDF alone {(cold['all'] - cold['none']) / n:.3f} s/part wall"
+              + (f", {(cpu['all'] - cpu['none']) / n:.3f} CPU" if args.jobs == 1 else ""))
         print(f"  warm re-render, nothing changed: {warm['none']:.2f} s (HTML + PNG), {warm['all']:.2f} s (with PDF) "
               f"for {n} parts")
+        size = (out / "report.pdf").stat().st_size
+        print(f"  booklet: {size / 1e6:.1f} MB, {size / n / 1e3:.0f} kB per part")
+        k, seconds, before, after = assemble_cost(out)
+        print(f"  assemble {k} part PDFs alone: {seconds:.2f} s, peak RSS {before:.0f} -> {after:.0f} MiB")
+        print(f"  this process's peak RSS (all the renders): "
+              f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
 
 
 if __name__ == "__main__":
