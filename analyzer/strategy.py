@@ -137,7 +137,8 @@ class Planner:
         budget = [budget]
         exact = True
         best, best_len, best_w = None, None, -1.0
-        seed = self._single_rise_greedy(initial, target) or self._double_rise_greedy(initial, target)
+        seed = (self._single_rise_greedy(initial, target) or self._double_rise_greedy(initial, target)
+                or self._canonical_fallback(initial, target))
         if seed is not None:
             best, best_len = seed, len(seed)
             best_w = float(min(self.width[list(seed)]))
@@ -195,10 +196,7 @@ class Planner:
                 exact = False
                 break
         if best is None:
-            if exact:
-                return None
-            fallback = self._canonical_fallback(initial, target)
-            return None if fallback is None else (fallback, False)
+            return None  # not even the canonical strategies reach the target
         return best, exact
 
     def _beliefs(self, initial: int, staircase: bool) -> list[int]:
@@ -253,28 +251,30 @@ class Planner:
         return self._pick(cands)
 
     def _canonical_fallback(self, initial: int, target: int):
-        """The shortest canonical strategy to the target with no-op wobbles dropped."""
+        """The lowest-topped canonical strategy reaching the target, with every wobble
+        the outcome does not need removed (None if no canonical strategy reaches it,
+        and then, by Lemmas 1-3, no strategy does)."""
         below = self.resting
         belief = initial
         for j in range(1, self.m + 1):
             belief = self.wobble(belief, j)
             if belief & below & ~target == 0:
-                up = list(range(1, j + 1))
-                down = [L for L in range(j - 1, 0, -1)]
-                return _drop_noops(self, initial, up + down, target)
+                return self._without_spare_wobbles(initial, list(range(1, j + 1)) + list(range(j - 1, 0, -1)), target)
             below &= self.R[j]
         return None
 
-
-def _drop_noops(planner: Planner, initial: int, actions: list[int], target: int) -> tuple:
-    """Remove wobbles that leave the belief unchanged, keeping the result only if the
-    simulated outcome still meets the target."""
-    kept, belief = [], initial
-    for k in actions:
-        nb = planner.wobble(belief, k)
-        if nb != belief:
-            kept.append(k)
-        belief = nb
-    if planner.apply(initial, kept) & ~target == 0:
+    def _without_spare_wobbles(self, initial: int, actions: list, target: int) -> tuple:
+        """``actions`` (whose outcome lies in ``target``) with wobbles removed, last first,
+        while the simulated outcome stays inside the target: the canonical strategy
+        spends a wobble on every level, and most of them are not needed."""
+        kept, belief = [], initial
+        for k in actions:  # first the wobbles that change nothing (a linear pass)
+            after = self.wobble(belief, k)
+            if after != belief:
+                kept.append(k)
+            belief = after
+        for i in range(len(kept) - 1, -1, -1):
+            trial = kept[:i] + kept[i + 1:]
+            if self.apply(initial, trial) & ~target == 0:
+                kept = trial
         return tuple(kept)
-    return tuple(actions)

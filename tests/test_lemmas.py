@@ -157,3 +157,27 @@ def test_shortest_from_a_subset_matches_bfs(part):
             assert s is not None and s.exact
             assert frozenset(s.outcome) <= target
             assert len(s) == min(d for b, d in dist.items() if b <= target)
+
+
+@SETTINGS
+@given(random_parts(max_points=10))
+def test_with_no_search_budget_every_reachable_target_still_gets_a_strategy(part):
+    """Budget exhausted at once: the answer is a seed (greedy rises, or the canonical
+    strategy with its spare wobbles removed), inside the target, no shorter than the BFS
+    says is possible and no longer than the lowest canonical strategy reaching it."""
+    plan = plan_of(part)
+    ref = reference_of(plan)
+    resting = sorted(ref.resting)
+    planner = Planner(plan.hierarchy, plan.spectrum)
+    m = plan.spectrum.m
+    for init in {tuple(resting[::2]), tuple(resting[1::2])} - {()}:
+        dist = ref.bfs(init)
+        for target in {b for b in dist if not any(o < b for o in dist)}:
+            canon = [list(range(1, j + 1)) + list(range(j - 1, 0, -1)) for j in range(m + 1)]
+            lowest = next(c for c in canon if ref.apply(init, c) <= target)
+            if lowest:  # (the initial set itself is no fallback's business)
+                fallback = planner._canonical_fallback(to_bits(init), to_bits(target))
+                assert ref.apply(init, fallback) <= target and len(fallback) <= len(lowest)
+            s = planner.shortest(to_bits(init), to_bits(target), budget=0)
+            assert s is not None and ref.apply(init, s.actions) <= target
+            assert dist[min((b for b in dist if b <= target), key=dist.get)] <= len(s) <= len(lowest)
