@@ -34,7 +34,7 @@ import shutil
 import signal
 import sys
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -408,7 +408,8 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
     if previous is not None and not (previous / "summary.csv").is_file():
         raise AnalyzerError(f"--compare {previous}: not a results folder (no summary.csv)")
     t0 = time.monotonic()
-    with output_lock(out), _parallel(backend, jobs, scheduler) as parallel:
+    with output_lock(out), ExitStack() as workers:
+        parallel = workers.enter_context(_parallel(backend, jobs, scheduler))
         started = _now()
         cache = out / ".cache"
         (out / "parts").mkdir(exist_ok=True)
@@ -526,6 +527,8 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         if previous is not None:
             result.comparison = compare_runs(previous, out)
             write_atomic(out / "compare.json", json.dumps(result.comparison, indent=1, ensure_ascii=False) + "\n")
+        # The reports render here, not on a Dask cluster: release it (idempotent on exit).
+        workers.close()
         if report is not None:
             t_report = time.monotonic()
             try:

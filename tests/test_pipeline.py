@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from joblib.parallel import get_active_backend
 
 from analyzer.catalog import load_catalog, part_stem
 from analyzer.cli import main
@@ -289,8 +290,12 @@ def test_dask_local_cluster_gives_the_same_bytes(catalog_dir, tmp_path):
     distributed = pytest.importorskip("distributed")
     run(catalog_dir, tmp_path / "local", jobs=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        res = run(catalog_dir, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address)
+        # The reports render on this machine (the cluster's workers may not see the folder).
+        backend_of_report = lambda out: type(get_active_backend()[0]).__name__  # noqa: E731
+        res = run(catalog_dir, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
+                  report=backend_of_report)
     assert res.computed == 6 and res.manifest["backend"] == "dask"
+    assert res.report_error is None and res.report != "DaskDistributedBackend"
     assert part_files(tmp_path / "dask") == part_files(tmp_path / "local")
     local = pd.read_csv(tmp_path / "local" / "summary.csv").drop(columns="seconds")
     dask = pd.read_csv(tmp_path / "dask" / "summary.csv").drop(columns="seconds")
