@@ -1,7 +1,7 @@
 """Catalog throughput (issue 5, item 3): ``analyzer run`` end to end with the HTML and PDF
 reports on a generated catalog, on 1 and 2 workers, cold and warm cache, peak memory.
 
-    python benchmarks/bench_catalog.py [--parts 1000] [--repeat 2] [--jobs 1,2] [--catalog DIR]
+    python benchmarks/bench_catalog.py [--parts 1000] [--repeat 2] [--jobs 1,2] [--catalog DIR] [--rev REV]
 
 Generates the catalog with scripts/make_bench_catalog.py into a temporary folder (or uses
 ``--catalog``), then, ``--repeat`` times, for each worker count in turn (interleaved, so a
@@ -16,7 +16,8 @@ next to its target; nothing is asserted.
 
 The checkout is shared with engineers editing it, and a warm run re-renders whatever
 changed code touches, so by default every run uses a snapshot of the committed HEAD's
-``analyzer/`` (``git archive``, first on PYTHONPATH); ``--live`` runs the files on disk.
+``analyzer/`` (``git archive``, first on PYTHONPATH); ``--rev`` snapshots another commit
+(a baseline to measure against in the same session), ``--live`` runs the files on disk.
 """
 from __future__ import annotations
 
@@ -112,6 +113,7 @@ def main() -> None:
     ap.add_argument("--keep", help="keep the results folders under this folder")
     ap.add_argument("--live", action="store_true", help="run the checkout's files as they are (default: a "
                     "snapshot of the committed HEAD, safe from concurrent edits)")
+    ap.add_argument("--rev", default="HEAD", help="the commit to snapshot (default HEAD)")
     args = ap.parse_args()
     jobs = [int(j) for j in args.jobs.split(",")]
     work = Path(tempfile.mkdtemp(prefix="bench-catalog-"))
@@ -120,7 +122,7 @@ def main() -> None:
     if args.live:
         version = code_version()
     else:
-        version = snapshot(work / "code")
+        version = snapshot(work / "code", args.rev)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(work / "code"), env.get("PYTHONPATH")]))
     print(f"analyzer {version}", file=sys.stderr, flush=True)
     try:
@@ -160,13 +162,15 @@ def code_version() -> str:
     return head + (" + uncommitted changes in analyzer/" if _git("status", "--porcelain", "--", "analyzer") else "")
 
 
-def snapshot(folder: Path) -> str:
-    """Extract the committed HEAD's analyzer/ package into ``folder``; its commit."""
-    head = _git("rev-parse", "--short", "HEAD")
+def snapshot(folder: Path, rev: str) -> str:
+    """Extract commit ``rev``'s analyzer/ package into ``folder``; the commit's short id."""
+    head = _git("rev-parse", "--short", rev)
+    if not head:
+        sys.exit(f"bench_catalog: no commit {rev!r} in {ROOT}")
     folder.mkdir(parents=True)
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", head, "analyzer"], capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
-    return f"{head} (snapshot of the committed HEAD)"
+    return f"{head} (snapshot of {'the committed HEAD' if rev == 'HEAD' else rev})"
 
 
 def print_table(args, catalog: Path, jobs: list, results: dict, started: str, version: str) -> None:
