@@ -58,8 +58,10 @@ class Planner:
         self.m = spectrum.m
         self.width = spectrum.width
         self.resting = to_bits(hier.recurrent[0])
-        # R[k]: resting faces in a recurrent class of G_k.
-        self.R = [to_bits(hier.recurrent[k] & hier.recurrent[0]) for k in range(self.m + 1)]
+        # R[k]: resting faces in a recurrent class of G_k (rows packed at once: m can be
+        # in the thousands, and one to_bits call per row cost more than the search).
+        rows = np.packbits(hier.recurrent & hier.recurrent[0], axis=1, bitorder="little")
+        self.R = [int.from_bytes(r.tobytes(), "little") for r in rows]
         # below[c]: resting faces recurrent at every level under c (what falling can keep).
         self.below = [self.resting]
         for k in range(1, self.m + 1):
