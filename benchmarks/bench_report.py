@@ -66,25 +66,31 @@ def timed(out: Path, jobs: int, pdf: str) -> tuple:
 
 
 ASSEMBLE = """
-import json, resource, sys, time
+import json, re, sys, time
 from pathlib import Path
 from analyzer.report.booklet import assemble
+
+def peak_mib():
+    # VmHWM, not getrusage's ru_maxrss: a child's ru_maxrss starts from the parent's
+    # peak at fork, which would hide the assembly's own.
+    return int(re.search(r"VmHWM:\\s+(\\d+)", Path("/proc/self/status").read_text()).group(1)) / 1024
+
 parts = [Path(p) for p in json.loads(sys.argv[1])]
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak_mib()
 t = time.perf_counter()
 assemble(parts, Path(sys.argv[2]), "benchmark")
-print(json.dumps([time.perf_counter() - t, before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss]))
+print(json.dumps([time.perf_counter() - t, before, peak_mib()]))
 """
 
 
 def assemble_cost(out: Path) -> tuple:
     """(part PDFs, seconds, peak RSS MiB before and after) of joining every part PDF of
-    ``out`` in a fresh process."""
+    ``out`` in a fresh process (Linux: reads /proc/self/status)."""
     parts = sorted(str(p) for p in (out / "assets").rglob("*.pdf"))
     proc = subprocess.run([sys.executable, "-c", ASSEMBLE, json.dumps(parts), str(out / "assembled.pdf")],
                           check=True, capture_output=True, text=True)
     seconds, before, after = json.loads(proc.stdout)
-    return len(parts), seconds, before / 1024, after / 1024
+    return len(parts), seconds, before, after
 
 
 def main() -> None:
@@ -131,7 +137,7 @@ def main() -> None:
         print(f"  booklet: {size / 1e6:.1f} MB, {size / n / 1e3:.0f} kB per part")
         k, seconds, before, after = assemble_cost(out)
         print(f"  assemble {k} part PDFs alone: {seconds:.2f} s, peak RSS {before:.0f} -> {after:.0f} MiB")
-        print(f"  this process's peak RSS (all the renders): "
+        print(f"  this process's peak RSS (all the renders; getrusage): "
               f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
 
 
