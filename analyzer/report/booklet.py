@@ -19,7 +19,7 @@ from PIL import Image
 
 from . import figures as fg
 from .model import PartView, RunView
-from .pdf import A4, Document, Page, monospace_chars, save
+from .pdf import A4, Document, Page, fit, save
 from .sheets import DPI, clip
 
 PT = 72.0  # points per inch
@@ -27,8 +27,9 @@ PAGE_W, PAGE_H = A4[0] / PT, A4[1] / PT
 CREATOR = "analyzer"
 #: Parts listed on the summary page; the rest are in index.html.
 SUMMARY_ROWS = 60
-#: Left margin and the lowest a text line may reach (inches).
+#: Left margin, width of a text line and the lowest a line may reach (inches).
 MARGIN, BOTTOM = 0.05 * PAGE_W, PAGE_H - 0.4
+LINE = PAGE_W - 2 * MARGIN
 #: Part pages flow from the top: figures at their own size or smaller, centred, at most
 #: WIDTH wide and as tall as their slot allows; the text follows them.
 TOP, GAP, WIDTH = 1.0, 0.15, PAGE_W - 0.7
@@ -75,7 +76,7 @@ def write_summary(run: RunView, rows, path: Path) -> Path:
     """The booklet's first page: run, totals, flag counts and the parts it contains."""
     doc = Document()
     page = _header(doc.page(), "Parts-feeder design review", f"catalog {run.run.get('catalog', '')}")
-    _mono(page, 1.17, summary_text(run, rows), SUMMARY)
+    _lines(page, 1.17, summary_text(run, rows), "Courier", SUMMARY)
     return doc.save(path, Creator=CREATOR)
 
 
@@ -90,16 +91,17 @@ def assemble(parts: list, path: Path, title: str) -> Path:
 
 
 def _header(page: Page, title: str, subtitle: str) -> Page:
-    page.text(MARGIN * PT, 0.41 * PT, clip(title, 70), "Helvetica-Bold", TITLE)
-    page.text(MARGIN * PT, 0.70 * PT, clip(subtitle, 130), "Helvetica", SUBTITLE, grey=0.25)
+    page.text(MARGIN * PT, 0.41 * PT, fit(title, "Helvetica-Bold", TITLE, LINE * PT), "Helvetica-Bold", TITLE)
+    page.text(MARGIN * PT, 0.70 * PT, fit(subtitle, "Helvetica", SUBTITLE, LINE * PT), "Helvetica", SUBTITLE,
+              grey=0.25)
     return page
 
 
-def _mono(page: Page, top: float, text: str, size: float) -> None:
-    """Courier text from ``top`` (inches), each line clipped to the page's width."""
-    n = monospace_chars((PAGE_W - 2 * MARGIN) * PT, size)
-    page.text(MARGIN * PT, top * PT, "\n".join(clip(line, n) for line in text.split("\n")), "Courier", size,
-              bottom=BOTTOM * PT)
+def _lines(page: Page, top: float, text: str, font: str, size: float) -> None:
+    """``text`` from ``top`` (inches), each line clipped to the page's width, the lines
+    that would reach below BOTTOM cut."""
+    page.text(MARGIN * PT, top * PT, "\n".join(fit(line, font, size, LINE * PT) for line in text.split("\n")),
+              font, size, bottom=BOTTOM * PT)
 
 
 def _figure(page: Page, png: Path | None, top: float, max_h: float) -> float:
@@ -127,17 +129,17 @@ class Booklet:
         if not view.ok:
             page = _header(doc.page(), view.row.part, "analysis failed")
             src = (view.doc.get("source") or {}).get("file", "")
-            page.text(MARGIN * PT, 1.17 * PT, "Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
-                      + f"\n\nSource file: {src}", "Helvetica", BODY, bottom=BOTTOM * PT)
+            _lines(page, 1.17, "Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
+                   + f"\n\nSource file: {src}", "Helvetica", BODY)
         else:
             page = _header(doc.page(), view.row.part, _subtitle(view))
             top = _figure(page, images["spectrum"], _figure(page, images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
-            _mono(page, top, _operator_text(view), MONO)
+            _lines(page, top, _operator_text(view), "Courier", MONO)
             graphs = images.get("graphs")
             page = _header(doc.page(), view.row.part, "class diagram, transition graphs, orientable faces"
                            if graphs else "class diagram, orientable faces")
             top = _figure(page, graphs, _figure(page, images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
-            _mono(page, top, _orientable_text(view), MONO)
+            _lines(page, top, _orientable_text(view), "Courier", MONO)
         doc.save(path, Creator=CREATOR)
         return len(doc.pages)
 

@@ -5,8 +5,8 @@ it, and text without embedding a font.  A PNG's IDAT data *is* a valid PDF image
 (/FlateDecode with the PNG predictors, /Predictor 15), so an 8-bit greyscale or RGB PNG
 goes into the PDF byte for byte; matplotlib, fpdf2 and reportlab decode the pixels and
 deflate them again.  Text is set in the PDF standard-14 fonts (Helvetica, Helvetica-Bold,
-Courier), which every viewer has, so nothing is embedded; Courier's advance is exactly
-0.6 em, so monospace columns and clipping are exact.
+Courier), which every viewer has, so nothing is embedded; their widths (``WIDTHS``) let
+text be clipped to fit, and Courier's 0.6 em advance keeps monospace columns exact.
 
 Coordinates are PDF points (1/72 inch) from the page's top-left corner, y downwards.
 Output is deterministic: fixed metadata (no dates) and a document id derived from the
@@ -28,28 +28,62 @@ from PIL import Image
 A4 = (595.276, 841.89)
 #: Resource names of the fonts (standard 14, WinAnsiEncoding, not embedded).
 FONTS = {"Helvetica": "/F1", "Helvetica-Bold": "/F2", "Courier": "/F3"}
-#: Courier's advance width (em) and where a line's baseline sits below its top (em).
-COURIER_ADVANCE, ASCENT = 0.6, 0.8
+#: Advance widths (1/1000 em) of the printable ASCII characters 32-126, from Adobe's font
+#: metrics of the standard fonts (WinAnsi's quotesingle and grave at 39 and 96).  Any
+#: other character counts as 1000, as wide as the widest: a bound, so text never overruns.
+#: Every Courier glyph is 600.
+WIDTHS = {font: [int(w) for w in table.split()] for font, table in {
+    "Helvetica": "278 278 355 556 556 889 667 191 333 333 389 584 278 333 278 278 556 556 556 556 556 556 556 "
+                 "556 556 556 278 278 584 584 584 556 1015 667 667 722 722 667 611 778 722 278 500 667 556 833 "
+                 "722 778 667 778 722 667 611 722 667 944 667 667 611 278 278 278 469 556 333 556 556 500 556 "
+                 "556 278 556 556 222 222 500 222 833 556 556 556 556 333 500 278 556 500 722 500 500 500 334 "
+                 "260 334 584",
+    "Helvetica-Bold": "278 333 474 556 556 889 722 238 333 333 389 584 278 333 278 278 556 556 556 556 556 556 "
+                      "556 556 556 556 333 333 584 584 584 611 975 722 722 722 722 667 611 778 722 278 556 722 "
+                      "611 833 722 778 667 778 722 667 611 722 667 944 667 667 611 333 278 333 584 556 333 556 "
+                      "611 556 611 556 333 611 611 278 278 556 278 889 611 611 611 611 389 556 333 611 556 778 "
+                      "556 556 500 389 280 389 584"}.items()}
+#: Courier's advance and where a line's baseline sits below its top (em).
+COURIER, ASCENT = 0.6, 0.8
 #: Line spacing as a multiple of the font size (matplotlib's default, as before).
 LEADING = 1.2
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def monospace_chars(width: float, size: float) -> int:
-    """How many Courier characters of ``size`` points fit in ``width`` points."""
-    return int(width // (COURIER_ADVANCE * size))
+def text_width(text: str, font: str, size: float) -> float:
+    """Width in points of one line of ``text`` in ``font`` at ``size`` points (exact for
+    printable ASCII, an upper bound otherwise, see WIDTHS)."""
+    if font == "Courier":
+        return COURIER * size * len(_encode(text))
+    widths = WIDTHS[font]
+    return size / 1000 * sum(widths[b - 32] if 32 <= b < 127 else 1000 for b in _encode(text))
+
+
+def fit(text: str, font: str, size: float, width: float) -> str:
+    """``text``, or as much of it as fits in ``width`` points followed by '…'."""
+    if text_width(text, font, size) <= width:
+        return text
+    room, used = width - text_width("…", font, size), 0.0
+    for i, c in enumerate(text):
+        used += text_width(c, font, size)
+        if used > room:
+            return text[:i] + "…"
+    return text
 
 
 def pdf_string(text: str) -> bytes:
     """``text`` as the bytes of a PDF literal string in WinAnsiEncoding (cp1252), parentheses
     and backslashes escaped.  A character cp1252 lacks becomes its NFKD decomposition's
     encodable part (ő -> o) or, if none, '?'; control characters become spaces."""
+    return _encode(text).replace(b"\\", b"\\\\").replace(b"(", b"\\(").replace(b")", b"\\)")
+
+
+def _encode(text: str) -> bytes:
     try:
         raw = text.encode("cp1252")
     except UnicodeEncodeError:
         raw = b"".join(_char(c) for c in text)
-    raw = bytes(b if b >= 0x20 else 0x20 for b in raw)
-    return raw.replace(b"\\", b"\\\\").replace(b"(", b"\\(").replace(b")", b"\\)")
+    return bytes(b if b >= 0x20 else 0x20 for b in raw)
 
 
 def _char(c: str) -> bytes:
