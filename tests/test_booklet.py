@@ -5,6 +5,7 @@ layout rules (figures never upscaled, centred, text kept above the bottom margin
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -21,7 +22,7 @@ from report_fixtures import ERROR_PART, build_results, fixture_parts  # noqa: E4
 from analyzer.report import render_reports  # noqa: E402
 from analyzer.report.booklet import DPI, PAGE_W, WIDTH, assemble  # noqa: E402
 from analyzer.report.model import load_run  # noqa: E402
-from analyzer.report.pdf import Document, pdf_string  # noqa: E402
+from analyzer.report.pdf import Document, fit, pdf_string  # noqa: E402
 from analyzer.shapes import box  # noqa: E402
 
 #: Non-cp1252 letters (ő, Ω, 部品), one with a cp1252 NFKD base (ő -> o), and the three
@@ -212,3 +213,23 @@ def test_assemble_keeps_order_pages_and_title(tmp_path):
         assert len(pdf.pages) == 6 and str(pdf.docinfo.Title) == "A title (with parens)"
         assert pdf.check_pdf_syntax() == []
     assert [p.strip() for p in pdftotext_pages(out)] == [f"document {i} page {j}" for i in range(3) for j in range(i + 1)]
+
+
+def test_clipped_text_ends_within_its_width(tmp_path):
+    """poppler measures the placed words with its own copy of the fonts' metrics."""
+    exe = shutil.which("pdftotext")
+    if exe is None:
+        pytest.skip("pdftotext (poppler-utils) is not installed")
+    doc = Document()
+    page = doc.page()
+    texts = [("W" * 120, "Helvetica-Bold", 13), ("i" * 50 + "M" * 80, "Helvetica", 8), ("x(y)" * 60, "Courier", 7),
+             ("Zürich ő " * 30, "Helvetica", 9)]
+    for i, (text, font, size) in enumerate(texts):
+        clipped = fit(text, font, size, 400)
+        assert clipped.endswith("…") and len(clipped) < len(text)
+        page.text(50, 50 + 30 * i, clipped, font, size)
+    page.text(50, 200, fit("short enough", "Helvetica", 10, 400), "Helvetica", 10)
+    subprocess.run([exe, "-bbox", str(doc.save(tmp_path / "fit.pdf")), str(tmp_path / "fit.html")], check=True, timeout=60)
+    boxes = [float(x) for x in re.findall(r'xMax="([0-9.]+)"', (tmp_path / "fit.html").read_text(encoding="utf-8"))]
+    assert len(boxes) >= len(texts) and max(boxes) <= 450 + 0.5
+    assert "short enough" in pdftotext_pages(tmp_path / "fit.pdf")[0]
