@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import resource
 import shutil
 import subprocess
@@ -29,9 +30,15 @@ import tempfile
 import time
 from pathlib import Path
 
+import analyzer
 from analyzer.report import render_reports
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The child processes (the run, the assembly) use the analyzer this process imported: a
+#: child's sys.path starts with its working folder, which would otherwise win over
+#: PYTHONPATH when that is the checkout.
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(analyzer.__file__).parent.parent),
+                                                      os.environ.get("PYTHONPATH", "")])}
 
 
 def replicate(out: Path, rows: list, copies: int) -> list:
@@ -88,7 +95,7 @@ def assemble_cost(out: Path) -> tuple:
     ``out`` in a fresh process (Linux: reads /proc/self/status)."""
     parts = sorted(str(p) for p in (out / "assets").rglob("*.pdf"))
     proc = subprocess.run([sys.executable, "-c", ASSEMBLE, json.dumps(parts), str(out / "assembled.pdf")],
-                          check=True, capture_output=True, text=True)
+                          check=True, capture_output=True, text=True, cwd=out, env=ENV)
     seconds, before, after = json.loads(proc.stdout)
     return len(parts), seconds, before, after
 
@@ -103,8 +110,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "results"
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "analyzer.cli", "run", args.catalog, "--out", str(out), "--no-report",
-                        "--jobs", str(args.jobs)], check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run([sys.executable, "-m", "analyzer.cli", "run", str(Path(args.catalog).resolve()), "--out", str(out), "--no-report",
+                        "--jobs", str(args.jobs)], check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp,
+                       env=ENV)
         run_s = time.perf_counter() - t
         with open(out / "summary.csv", newline="", encoding="utf-8") as fh:
             rows = list(csv.DictReader(fh))
@@ -113,6 +121,7 @@ def main() -> None:
         if args.copies > 1:
             rows = replicate(out, rows, args.copies)
         n = len(rows)
+        print(f"analyzer from {Path(analyzer.__file__).parent}")
         print(f"catalog {args.catalog}: {n} parts ({sum(r['status'] == 'ok' for r in rows)} ok), jobs {args.jobs}")
         print(f"  analyzer run --no-report     {run_s / n_run:7.3f} s/part wall   "
               f"(analysis alone {analysis / n_run:.3f} s/part, summed over workers)")
