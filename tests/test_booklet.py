@@ -4,7 +4,9 @@ part names (non-Latin, parentheses, backslashes) that still give a valid PDF, an
 layout rules (figures never upscaled, centred, text kept above the bottom margin)."""
 from __future__ import annotations
 
+import csv
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -19,7 +21,7 @@ from PIL import Image
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_fixtures import ERROR_PART, build_results, fixture_parts  # noqa: E402
 
-from analyzer.report import render_reports  # noqa: E402
+from analyzer.report import CHUNK, render_reports  # noqa: E402
 from analyzer.report.booklet import DPI, PAGE_W, WIDTH, assemble  # noqa: E402
 from analyzer.report.model import load_run  # noqa: E402
 from analyzer.report.pdf import Document, fit, pdf_string  # noqa: E402
@@ -233,3 +235,45 @@ def test_clipped_text_ends_within_its_width(tmp_path):
     boxes = [float(x) for x in re.findall(r'xMax="([0-9.]+)"', (tmp_path / "fit.html").read_text(encoding="utf-8"))]
     assert len(boxes) >= len(texts) and max(boxes) <= 450 + 0.5
     assert "short enough" in pdftotext_pages(tmp_path / "fit.pdf")[0]
+
+
+def loky_workers() -> list:
+    """Pids of this process's loky worker processes (Linux /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (stat.parent / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == os.getpid() and b"LokyProcess" in cmdline:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def test_workers_are_stopped_before_the_assembly_and_restart_for_the_next_render(tmp_path):
+    if not Path("/proc/self/stat").is_file():
+        pytest.skip("needs Linux /proc to list worker processes")
+    out = build_results(tmp_path / "r")
+    with open(out / "summary.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    copies = [rows]
+    for i in range(1, 4):  # enough parts for two worker tasks
+        copy = [{**r, "part": f"{r['part']}#{i}", "json": r["json"].replace(".json", f"-{i}.json")} for r in rows]
+        for r, c in zip(rows, copy):
+            shutil.copyfile(out / r["json"], out / c["json"])
+        copies.append(copy)
+    with open(out / "summary.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(r for c in copies for r in c)
+    n = sum(len(c) for c in copies)
+    assert n > CHUNK
+    first = render_reports(out, jobs=2, pdf="all")["pdf"].read_bytes()
+    assert loky_workers() == []
+    for f in [*(out / "parts").glob("*.png"), *(out / "parts").glob("*.html"), out / "report.pdf"]:
+        f.unlink()
+    shutil.rmtree(out / "assets")
+    written = render_reports(out, jobs=2, pdf="all")
+    assert written["pdf"].read_bytes() == first
+    assert len(written["parts"]) == n and loky_workers() == []
