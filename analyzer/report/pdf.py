@@ -119,19 +119,18 @@ def png_image(pdf: pikepdf.Pdf, path: Path) -> pikepdf.Stream:
         if depth == 8 and colour in (0, 2) and not interlace:
             colours = 1 if colour == 0 else 3
             parms = pikepdf.Dictionary(Predictor=15, Colors=colours, BitsPerComponent=8, Columns=width)
-            return _image(pdf, b"".join(idat), width, height, colours, pikepdf.Name.FlateDecode, parms)
+            return _image(pdf, b"".join(idat), width, height, colours, parms)
     with Image.open(io.BytesIO(data)) as im:
         grey = im.mode in ("1", "L", "LA", "I", "I;16", "I;16B", "F")
         flat = Image.new("RGBA", im.size, "white")
         flat.alpha_composite(im.convert("RGBA"))
         flat = flat.convert("L" if grey else "RGB")
-    return _image(pdf, zlib.compress(flat.tobytes()), flat.width, flat.height, 1 if grey else 3,
-                  pikepdf.Name.FlateDecode, None)
+    return _image(pdf, zlib.compress(flat.tobytes()), flat.width, flat.height, 1 if grey else 3, None)
 
 
-def _image(pdf, encoded: bytes, width: int, height: int, colours: int, filt, parms) -> pikepdf.Stream:
+def _image(pdf, deflated: bytes, width: int, height: int, colours: int, parms) -> pikepdf.Stream:
     image = pikepdf.Stream(pdf, b"")
-    image.write(encoded, filter=filt, decode_parms=parms)
+    image.write(deflated, filter=pikepdf.Name.FlateDecode, decode_parms=parms)
     image.Type, image.Subtype = pikepdf.Name.XObject, pikepdf.Name.Image
     image.Width, image.Height, image.BitsPerComponent = width, height, 8
     image.ColorSpace = pikepdf.Name.DeviceGray if colours == 1 else pikepdf.Name.DeviceRGB
@@ -157,9 +156,9 @@ class Page:
         lines = text.split("\n")
         step = LEADING * size
         if bottom is not None:
-            fit = max(1, int((bottom - top - ASCENT * size) // step) + 1)
-            if len(lines) > fit:
-                lines = lines[:fit - 1] + [f"… ({len(lines) - fit + 1} more lines)"]
+            room = max(1, int((bottom - top - ASCENT * size) // step) + 1)
+            if len(lines) > room:
+                lines = lines[:room - 1] + [f"… ({len(lines) - room + 1} more lines)"]
         baseline = self.doc.size[1] - top - ASCENT * size
         ops = [b"q %s g BT %s %s Tf %s TL %s %s Td" % (_num(grey), FONTS[font].encode(), _num(size), _num(step),
                                                          _num(x), _num(baseline))]
@@ -191,8 +190,8 @@ class Document:
         return page
 
     def save(self, path: Path, **info: str) -> Path:
-        """Write the pages to ``path`` atomically; ``info``: document information entries
-        (Title=..., Creator=...)."""
+        """Write the pages to ``path`` atomically (once: the pages move into the PDF);
+        ``info``: document information entries (Title=..., Creator=...)."""
         for page in self.pages:
             resources = pikepdf.Dictionary(Font=self.fonts)
             if page.images:
