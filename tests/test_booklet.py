@@ -252,6 +252,7 @@ def loky_workers() -> list:
 
 
 def test_workers_are_stopped_before_the_assembly_and_restart_for_the_next_render(tmp_path):
+    """Also: booklet pages written in worker processes are those written in this one."""
     if not Path("/proc/self/stat").is_file():
         pytest.skip("needs Linux /proc to list worker processes")
     out = build_results(tmp_path / "r")
@@ -269,11 +270,11 @@ def test_workers_are_stopped_before_the_assembly_and_restart_for_the_next_render
         w.writerows(r for c in copies for r in c)
     n = sum(len(c) for c in copies)
     assert n > CHUNK
-    first = render_reports(out, jobs=2, pdf="all")["pdf"].read_bytes()
-    assert loky_workers() == []
-    for f in [*(out / "parts").glob("*.png"), *(out / "parts").glob("*.html"), out / "report.pdf"]:
-        f.unlink()
-    shutil.rmtree(out / "assets")
-    written = render_reports(out, jobs=2, pdf="all")
-    assert written["pdf"].read_bytes() == first
-    assert len(written["parts"]) == n and loky_workers() == []
+    serial = render_reports(out, jobs=1, pdf="all")["pdf"].read_bytes()
+    for _ in range(2):  # the second parallel render needs new workers
+        for f in [*(out / "parts").glob("*.png"), *(out / "parts").glob("*.html"), out / "report.pdf"]:
+            f.unlink()
+        shutil.rmtree(out / "assets")
+        written = render_reports(out, jobs=2, pdf="all")
+        assert written["pdf"].read_bytes() == serial  # worker processes write the same bytes
+        assert len(written["parts"]) == n and loky_workers() == []
