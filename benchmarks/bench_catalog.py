@@ -69,13 +69,15 @@ class TreeMemory(threading.Thread):
 
 
 def run_once(catalog: Path, out: Path, jobs: int, env: dict) -> dict:
-    """One ``analyzer run`` with HTML + PDF reports; its times, CPU and peak memory."""
+    """One ``analyzer run`` with HTML + PDF reports; its times, CPU and peak memory.  It runs
+    in the results folder's parent: ``python -m`` puts the working folder first on sys.path,
+    and from the checkout that would import the checkout's analyzer, not the snapshot."""
     cmd = [sys.executable, "-m", "analyzer.cli", "run", str(catalog), "--out", str(out), "--jobs", str(jobs),
            "--pdf", "all"]
     before = os.times()
     load = os.getloadavg()[0]
     t = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env, cwd=out.parent)
     mem = TreeMemory(proc.pid)
     mem.start()
     stdout, _ = proc.communicate()
@@ -124,9 +126,14 @@ def main() -> None:
     else:
         version = snapshot(work / "code", args.rev)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(work / "code"), env.get("PYTHONPATH")]))
+    used = subprocess.run([sys.executable, "-c", "import analyzer; print(analyzer.__file__)"], env=env, cwd=work,
+                          capture_output=True, text=True, check=True).stdout.strip()
+    if not args.live and not Path(used).is_relative_to(work / "code"):
+        sys.exit(f"bench_catalog: the runs would import {used}, not the snapshot in {work / 'code'}")
+    version += f", from {Path(used).parent}"
     print(f"analyzer {version}", file=sys.stderr, flush=True)
     try:
-        catalog = Path(args.catalog) if args.catalog else work / "catalog"
+        catalog = Path(args.catalog).resolve() if args.catalog else work / "catalog"
         if not args.catalog:
             subprocess.run([sys.executable, str(ROOT / "scripts" / "make_bench_catalog.py"), str(catalog),
                             "--parts", str(args.parts), "--seed", str(args.seed)], check=True,
