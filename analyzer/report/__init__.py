@@ -28,7 +28,7 @@ from joblib import Parallel, delayed
 from joblib.externals.loky import get_reusable_executor
 
 from .. import __version__
-from .booklet import Booklet, assemble, pages_for, summary_text, write_summary
+from .booklet import assemble, pages_for, summary_text, write_part_pages, write_summary
 from .html import render_index, render_part
 from .model import Row, load_part, load_run
 from .sheets import Sheets
@@ -114,7 +114,7 @@ def _has_pdf(out: Path, stamp: dict) -> bool:
     return stamp["pdf"] is not None and (out / stamp["pdf"]).is_file()
 
 
-def _render_part(out: Path, row: Row, key: str, stamp: dict | None, booklet: bool, sheets, pages) -> dict:
+def _render_part(out: Path, row: Row, key: str, stamp: dict | None, booklet: bool, sheets) -> dict:
     """(Re)write what is missing or stale of one part; returns its new stamp."""
     view = load_part(out, row)
     path = _stamp_path(out, row)
@@ -128,7 +128,7 @@ def _render_part(out: Path, row: Row, key: str, stamp: dict | None, booklet: boo
         stamp = {"key": key, "page": row.page, "images": {k: str(folder / n) for k, n in images.items()}, "pdf": None}
     if booklet and not _has_pdf(out, stamp):
         pdf = PurePosixPath(ASSETS) / PurePosixPath(row.json).with_suffix(".pdf")
-        pages().write_part(view, {k: out / f for k, f in stamp["images"].items()}, out / pdf)
+        write_part_pages(view, {k: out / f for k, f in stamp["images"].items()}, out / pdf)
         stamp = {**stamp, "pdf": str(pdf)}
     write_text(path, json.dumps(stamp, sort_keys=True) + "\n")
     return stamp
@@ -136,17 +136,15 @@ def _render_part(out: Path, row: Row, key: str, stamp: dict | None, booklet: boo
 
 def _render_chunk(out: Path, tasks: list) -> list:
     """Render the parts of ``tasks`` [(row, key, old stamp, in booklet)]; their new stamps.
-    The figures are built on first use only (a chunk may need no booklet pages)."""
-    made = {}
+    The figures are built on first use only (a chunk may need only booklet pages)."""
+    made = []
 
-    def lazy(cls):
-        def get():
-            if cls not in made:
-                made[cls] = cls()
-            return made[cls]
-        return get
+    def sheets() -> Sheets:
+        if not made:
+            made.append(Sheets())
+        return made[0]
 
-    return [_render_part(out, *t, lazy(Sheets), lazy(Booklet)) for t in tasks]
+    return [_render_part(out, *t, sheets) for t in tasks]
 
 
 def _remove_stale(out: Path, keep: set) -> None:

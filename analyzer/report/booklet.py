@@ -118,30 +118,26 @@ def _figure(page: Page, png: Path | None, top: float, max_h: float) -> float:
     return top + h_in + GAP
 
 
-class Booklet:
-    """Writes parts' booklet pages (``write_part``).  Holds nothing: the renderer makes
-    one per worker, as it does the figures."""
-
-    def write_part(self, view: PartView, images: dict, path: Path) -> int:
-        """Write the part's booklet pages to the PDF ``path`` (atomically) from its PNG
-        figures ``images`` ({kind: Path}); returns the number of pages."""
-        doc = Document()
-        if not view.ok:
-            page = _header(doc.page(), view.row.part, "analysis failed")
-            src = (view.doc.get("source") or {}).get("file", "")
-            _lines(page, 1.17, "Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
-                   + f"\n\nSource file: {src}", "Helvetica", BODY)
-        else:
-            page = _header(doc.page(), view.row.part, _subtitle(view))
-            top = _figure(page, images["spectrum"], _figure(page, images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
-            _lines(page, top, _operator_text(view), "Courier", MONO)
-            graphs = images.get("graphs")
-            page = _header(doc.page(), view.row.part, "class diagram, transition graphs, orientable faces"
-                           if graphs else "class diagram, orientable faces")
-            top = _figure(page, graphs, _figure(page, images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
-            _lines(page, top, _orientable_text(view), "Courier", MONO)
-        doc.save(path, Creator=CREATOR)
-        return len(doc.pages)
+def write_part_pages(view: PartView, images: dict, path: Path) -> int:
+    """Write the part's booklet pages to the PDF ``path`` (atomically) from its PNG
+    figures ``images`` ({kind: Path}); returns the number of pages."""
+    doc = Document()
+    if not view.ok:
+        page = _header(doc.page(), view.row.part, "analysis failed")
+        src = (view.doc.get("source") or {}).get("file", "")
+        _lines(page, 1.17, "Error:\n" + textwrap.fill(str(view.doc.get("error", "")), 95)
+               + f"\n\nSource file: {src}", "Helvetica", BODY)
+    else:
+        page = _header(doc.page(), view.row.part, _subtitle(view))
+        top = _figure(page, images["spectrum"], _figure(page, images["views"], TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
+        _lines(page, top, _operator_text(view), "Courier", MONO)
+        graphs = images.get("graphs")
+        page = _header(doc.page(), view.row.part, "class diagram, transition graphs, orientable faces"
+                       if graphs else "class diagram, orientable faces")
+        top = _figure(page, graphs, _figure(page, images["classes"], TOP, CLASSES_MAX_H), GRAPHS_MAX_H)
+        _lines(page, top, _orientable_text(view), "Courier", MONO)
+    doc.save(path, Creator=CREATOR)
+    return len(doc.pages)
 
 
 def _subtitle(view: PartView) -> str:
