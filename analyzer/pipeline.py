@@ -18,7 +18,9 @@
   of what they depend on: a part whose inputs and part file are unchanged takes its row
   from there, without reading its plan again.
 * The run holds summary rows, not plan documents: each document is written to its part
-  file as it arrives and dropped, so the run's memory does not grow with the catalog.
+  file as it arrives and dropped, so the run's memory does not grow with the catalog.  The
+  analysis' own process also serialises its document, flags it and makes its summary row
+  (``_finish``): done in the parent, that serial work took half a core from the workers.
 * One run per results folder at a time (an advisory lock on ``OUT/.lock``, released by
   the system even if the run is killed).
 """
@@ -36,6 +38,7 @@ import sys
 import time
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -46,7 +49,7 @@ from . import __version__
 from .analyze import PlanParams, Target, analyze_part
 from .catalog import Catalog, PartSpec, part_stem
 from .errors import AnalyzerError
-from .results import TMP_SUFFIX, part_document, summary_row, write_atomic, write_part, write_run_manifest, write_summary
+from .results import TMP_SUFFIX, finished_part, write_atomic, write_part, write_run_manifest, write_summary
 from .serialize import SCHEMA_VERSION, plan_to_dict
 
 #: A forked analysis outliving its time limit by this much (its worker gone) kills itself.
@@ -144,8 +147,10 @@ def analyze_task(task: dict) -> dict:
     return plan_to_dict(plan)
 
 
-def _child(analyze, task: dict, limit_s: float, w: int) -> None:
-    """Body of the forked child: analyse, send the pickled outcome, exit without cleanup."""
+def _child(analyze, task: dict, limit_s: float, w: int, finish) -> None:
+    """Body of the forked child: analyse, ``finish`` the outcome (if given), send it
+    pickled, exit without cleanup."""
+    start = time.monotonic()
     try:
         for fd in _HELD_LOCKS:
             os.close(fd)
@@ -162,6 +167,13 @@ def _child(analyze, task: dict, limit_s: float, w: int) -> None:
             outcome = {"status": "error", "error": f"out of memory: {exc}", "cacheable": False}
         except Exception as exc:  # a bug or resource exhaustion: report it, do not cache it
             outcome = {"status": "error", "error": f"internal error: {type(exc).__name__}: {exc}", "cacheable": False}
+        outcome["seconds"] = time.monotonic() - start
+        if finish is not None:
+            try:
+                outcome = finish(outcome)
+            except Exception as exc:  # a bug: report it unfinished (the parent finishes it)
+                outcome = {"status": "error", "error": f"internal error: {type(exc).__name__}: {exc}",
+                           "cacheable": False, "seconds": outcome["seconds"]}
         with os.fdopen(w, "wb") as pipe:
             pipe.write(pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
     finally:
@@ -179,9 +191,12 @@ def _anon_bytes(pid: int) -> int | None:
     return (int(fields[1]) - int(fields[2])) * _PAGE
 
 
-def run_isolated(task: dict, limit_s: float, analyze=analyze_task, memory_limit_mb: float | None = None) -> dict:
+def run_isolated(task: dict, limit_s: float, analyze=analyze_task, memory_limit_mb: float | None = None,
+                 finish=None) -> dict:
     """Analyse ``task`` in a forked child, at most ``limit_s`` seconds; the outcome is
-    {"status": "ok", "doc"} or {"status": "error", "error", "cacheable"}, plus "seconds".
+    {"status": "ok", "doc"} or {"status": "error", "error", "cacheable"}, plus "seconds"
+    (the analysis' own time; the time waited for a child that was stopped or died).
+    ``finish``: outcome -> outcome, run in the child on the outcomes it produces.
 
     memory_limit_mb: the most memory (MiB) the analysis may add to what the child shares
     with this process at the fork.  Sampled every _MEMORY_POLL_S from the child's
@@ -197,7 +212,7 @@ def run_isolated(task: dict, limit_s: float, analyze=analyze_task, memory_limit_
     pid = os.fork()
     if pid == 0:
         os.close(r)
-        _child(analyze, task, limit_s, w)
+        _child(analyze, task, limit_s, w, finish)
     os.close(w)
     chunks, stopped, peak = [], None, 0
     with os.fdopen(r, "rb", buffering=0) as pipe:
@@ -234,12 +249,20 @@ def run_isolated(task: dict, limit_s: float, analyze=analyze_task, memory_limit_
             how += ", e.g. by the system's out-of-memory killer"
         return {"status": "error", "error": f"the analysis process died ({how}) before giving a result",
                 "cacheable": False, "seconds": seconds}
-    outcome["seconds"] = seconds
     return outcome
 
 
-def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float, analyze) -> tuple:
-    return part_id, run_isolated(task, limit_s, analyze, memory_limit_mb)
+def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float, analyze, finish) -> tuple:
+    return part_id, run_isolated(task, limit_s, analyze, memory_limit_mb, finish)
+
+
+def _finish(spec: PartSpec, sha256: str, feeder, outcome: dict) -> dict:
+    """A finished analysis' outcome with its cache entry's and part file's texts and its
+    summary row made (``results.finished_part``), so the run's parent only writes them."""
+    cacheable = outcome.pop("cacheable")
+    return {"status": outcome["status"], "error": outcome.get("error"), "seconds": outcome["seconds"],
+            "cacheable": cacheable, "cache_text": json.dumps(outcome) if cacheable else None,  # the document's key order
+            **finished_part(spec, sha256, outcome, feeder, cached=False)}
 
 
 # -- the cache ------------------------------------------------------------------------
@@ -419,14 +442,15 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         row_of, shas, keys, contexts, todo = {}, {}, {}, {}, []
         old_index, index = _read_index(cache / _INDEX), {}
 
-        def record(spec: PartSpec, outcome: dict, cached: bool, indexed: bool) -> None:
-            """Write the part's file and keep only its summary row (and index entry)."""
-            doc = part_document(spec, shas[spec.id], outcome, catalog.feeder)
-            text = write_part(out, doc)
-            row_of[spec.id] = summary_row(doc, catalog.feeder, cached, round(outcome["seconds"], 3))
+        def keep(spec: PartSpec, done: dict, indexed: bool) -> None:
+            """Write a finished part's file; keep only its summary row (and index entry)."""
+            write_part(out, spec.id, done["text"])
+            row_of[spec.id] = done["row"]
             if indexed:
-                index[spec.id] = {"context": contexts[spec.id], "row": row_of[spec.id],
-                                  "text_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
+                index[spec.id] = {"context": contexts[spec.id], "row": done["row"], "text_sha256": done["text_sha256"]}
+
+        def record(spec: PartSpec, outcome: dict, cached: bool, indexed: bool) -> None:
+            keep(spec, finished_part(spec, shas[spec.id], outcome, catalog.feeder, cached), indexed)
 
         n_cached = 0
         for spec in catalog.parts:
@@ -473,15 +497,18 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         pending = dict(todo)
         try:
             for attempt in range(_WORKER_RETRIES + 1):
-                calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, catalog.memory_limit_mb, analyze)
+                calls = (delayed(_supervised)(pid, task, catalog.time_limit_s, catalog.memory_limit_mb, analyze,
+                                              partial(_finish, specs[pid], shas[pid], catalog.feeder))
                          for pid, task in list(pending.items()))
                 try:
                     for pid, outcome in parallel(calls) if pending else ():
                         del pending[pid]
-                        cacheable = outcome.pop("cacheable", False)
-                        if cacheable:
-                            write_atomic(cache / f"{keys[pid]}.json", json.dumps(outcome))  # the document's key order
-                        record(specs[pid], outcome, cached=False, indexed=cacheable)
+                        if "text" in outcome:  # finished in the child
+                            if outcome["cacheable"]:
+                                write_atomic(cache / f"{keys[pid]}.json", outcome["cache_text"])
+                            keep(specs[pid], outcome, indexed=outcome["cacheable"])
+                        else:  # stopped, or its process died
+                            record(specs[pid], outcome, cached=False, indexed=False)
                         bar.part(pid, outcome)
                     break
                 except _worker_deaths(backend) as exc:

@@ -8,6 +8,7 @@ parts/*.json whatever the workers or backend; times go to run.json and the summa
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 import tempfile
@@ -127,11 +128,18 @@ def write_run_manifest(out: Path, manifest: dict) -> None:
     write_atomic(out / "run.json", json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
 
 
-def write_part(out: Path, doc: dict) -> str:
-    """Write the part's document (canonical text, unless the file already holds it); the text."""
+def finished_part(spec: PartSpec, sha256: str, outcome: dict, feeder: Feeder, cached: bool) -> dict:
+    """What a part's outcome (see ``part_document``, plus "seconds") leaves in the results:
+    {"text": its part file's canonical text, "text_sha256", "row": its summary row}."""
+    doc = part_document(spec, sha256, outcome, feeder)
     text = dumps(doc)
-    write_if_changed(out / json_path(doc["part"]), text)
-    return text
+    return {"text": text, "text_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest(),
+            "row": summary_row(doc, feeder, cached, round(outcome["seconds"], 3))}
+
+
+def write_part(out: Path, part_id: str, text: str) -> None:
+    """Write a part file's text (unless the file already holds exactly it)."""
+    write_if_changed(out / json_path(part_id), text)
 
 
 def read_summary(out: Path) -> list:
