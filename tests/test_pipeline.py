@@ -261,6 +261,33 @@ def test_a_dying_worker_fails_only_its_part(catalog_dir, tmp_path):
            {k: v for k, v in part_files(clean).items() if k not in crashed}
 
 
+def test_a_part_whose_results_cannot_be_made_fails_alone_and_is_not_cached(catalog_dir, tmp_path, monkeypatch):
+    """The analysis' process also makes the part's texts and row (pipeline._finish); a bug
+    there for one part is that part's error row, and the next run tries it again."""
+    import analyzer.pipeline as pipeline
+
+    clean = tmp_path / "clean"
+    run(catalog_dir, clean, jobs=1)
+    real = pipeline.finished_part
+
+    def broken_for_the_coin(spec, sha256, outcome, feeder, cached):
+        if spec.id == "coin" and outcome["status"] == "ok":
+            raise KeyError("flags")
+        return real(spec, sha256, outcome, feeder, cached)
+
+    monkeypatch.setattr(pipeline, "finished_part", broken_for_the_coin)
+    out = tmp_path / "out"
+    res = run(catalog_dir, out, jobs=1)  # one job: the forked children see the patch
+    rows = {r["part"]: r for r in res.rows}
+    assert rows["coin"]["status"] == "error" and rows["coin"]["error"] == "internal error: KeyError: 'flags'"
+    assert res.counts["error"] == 1
+    assert {k: v for k, v in part_files(out).items() if k != "coin.json"} == \
+           {k: v for k, v in part_files(clean).items() if k != "coin.json"}
+    monkeypatch.setattr(pipeline, "finished_part", real)
+    again = run(catalog_dir, out, jobs=1)
+    assert again.computed == 1 and again.counts["error"] == 0 and part_files(out) == part_files(clean)
+
+
 # -- the lock -------------------------------------------------------------------------
 
 def test_a_second_run_on_the_same_folder_is_refused(catalog_dir, tmp_path, capsys):
