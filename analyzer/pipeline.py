@@ -49,7 +49,8 @@ from . import __version__
 from .analyze import PlanParams, Target, analyze_part
 from .catalog import Catalog, PartSpec, part_stem
 from .errors import AnalyzerError
-from .results import TMP_SUFFIX, finished_part, write_atomic, write_part, write_run_manifest, write_summary
+from .results import (TMP_SUFFIX, finished_part, write_atomic, write_if_changed, write_part, write_run_manifest,
+                      write_summary)
 from .serialize import SCHEMA_VERSION, plan_to_dict
 
 #: A forked analysis outliving its time limit by this much (its worker gone) kills itself.
@@ -528,7 +529,7 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         rows = [row_of[spec.id] for spec in catalog.parts]
         # Cache entries of failed parts are kept too: the key set is what this run looked up.
         _remove_stale(out, {part_stem(s.id) for s in catalog.parts}, set(keys.values()))
-        write_atomic(cache / _INDEX, json.dumps(index, sort_keys=True))
+        write_if_changed(cache / _INDEX, json.dumps(index, sort_keys=True))  # a warm run changes nothing
         write_summary(out, rows)
 
         counts = {"ok": 0, "flagged": 0, "error": 0}
