@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix, identity
-from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import spsolve
+
+from .digraph import strong_components
 
 #: Wobbles applied one product at a time before squaring takes over.
 SQUARE_FROM = 64
@@ -60,68 +61,121 @@ def _sub(p, idx: np.ndarray):
     return sub.toarray() if len(idx) <= DENSE else sub.tocsr()
 
 
+class Chain:
+    """A kernel p restricted to ``states`` (a set of faces closed under p, e.g. the stable
+    faces), with its structure found once for every question asked of it: its support's
+    strongly connected components, which states are recurrent, and (when asked) the
+    transient block and the expected wobbles to settle from each transient state.
+
+    idx:   the states' face ids; sub: the chain among them (dense up to DENSE states).
+    label: (len(idx),) strongly connected component of each state (support of sub).
+    rec:   (len(idx),) whether each lies in a closed communicating class.
+    rows, cols: sub's support (the edges of its graph)."""
+
+    def __init__(self, p, states: np.ndarray):
+        self.n = p.shape[0]
+        self.idx = np.flatnonzero(states)
+        self.sub = _sub(p, self.idx)
+        self.rows, self.cols, data = _support(self.sub)
+        self.label, self.rec = _recurrent(len(self.idx), self.rows, self.cols, data)
+        self._block = self._solved = self._steppers = None
+
+    def recurrent_states(self) -> np.ndarray:
+        """(n,) the faces of ``states`` in a closed communicating class of the chain."""
+        out = np.zeros(self.n, dtype=bool)
+        out[self.idx] = self.rec
+        return out
+
+    def block(self):
+        """Q: the chain among its transient states."""
+        if self._block is None:
+            self._block = _block(self.sub, ~self.rec)
+        return self._block
+
+    def solved(self) -> np.ndarray:
+        """(I - Q)^-1 1: the expected wobbles to settle from each transient state."""
+        if self._solved is None:
+            self._solved = _solve(self.block())
+        return self._solved
+
+    def settling(self, start: np.ndarray, q: float, at_least: int = 0) -> Settling:
+        """How ``start`` (n,) settles (its support among the states), and the distribution
+        after N_q wobbles, or ``at_least`` if more."""
+        t = ~self.rec
+        pi = np.asarray(start, dtype=np.float64)[self.idx]
+        full = np.zeros(len(start))
+        sub = _dense(self.sub)
+        if not t.any() or pi[t].sum() <= 0:
+            n = at_least
+            v = _power_apply(sub, pi, n) if n else pi
+            full[self.idx] = v
+            return Settling(0, 0.0, full)
+        expected = float(pi[t] @ self.solved())
+        n, v = _first(sub, pi, 1 - q, rows=True, mask=t)
+        if n is None:
+            return Settling(None, expected, None)
+        if n < at_least:
+            v = _power_apply(sub, v, at_least - n)
+        full[self.idx] = v
+        return Settling(n, expected, full)
+
+    def worst(self, q: float, cap: int | None = None) -> Settling:
+        """The slowest single start state: N_q and the expected wobbles of the state that
+        needs the most (each the maximum over the states).  With ``cap``, N_q is counted up
+        to it only (``cap`` means at least that many: cheap for a slow chain)."""
+        t = ~self.rec
+        if not t.any():
+            return Settling(0, 0.0)
+        n, _ = _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)
+        return Settling(n, float(self.solved().max()))
+
+
+def _support(sub) -> tuple:
+    """(rows, cols, values) of the entries of ``sub`` its graph has as edges: the non-zero
+    ones of a dense array, the stored ones of a sparse matrix (as scipy's graph routines
+    read them), row by row."""
+    if isinstance(sub, np.ndarray):
+        rows, cols = np.nonzero(sub)
+        return rows, cols, sub[rows, cols]
+    coo = sub.tocoo()
+    return coo.row, coo.col, coo.data
+
+
+def _recurrent(n: int, rows, cols, data) -> tuple:
+    """(SCC label per state, recurrent per state) of the graph rows -> cols: a component
+    is a closed class unless an edge of positive weight leaves it."""
+    if not n:
+        return np.zeros(0, dtype=np.int32), np.zeros(0, dtype=bool)
+    n_comp, label = strong_components(n, rows, cols)
+    leak = np.zeros(n_comp, dtype=bool)
+    out = (data > 0) & (label[rows] != label[cols])
+    leak[label[rows[out]]] = True
+    return label, ~leak[label]
+
+
 def recurrent(p) -> np.ndarray:
     """(n,) which states lie in a closed communicating class of p's support (faces the
     chain never enters, such as unstable ones, are classes of their own; pass only the
     states that matter to the functions below)."""
-    n = p.shape[0]
-    if not n:
-        return np.zeros(0, dtype=bool)
-    graph = csr_matrix(p) if isinstance(p, np.ndarray) else p
-    _, label = connected_components(graph, directed=True, connection="strong")
-    coo = graph.tocoo()
-    leak = np.zeros(label.max() + 1, dtype=bool)
-    out = (coo.data > 0) & (label[coo.row] != label[coo.col])
-    leak[label[coo.row[out]]] = True
-    return ~leak[label]
+    return _recurrent(p.shape[0], *_support(p))[1]
 
 
 def recurrent_states(p, states: np.ndarray) -> np.ndarray:
     """(n,) the faces of ``states`` in a closed communicating class of p restricted to them."""
-    idx = np.flatnonzero(states)
-    out = np.zeros(p.shape[0], dtype=bool)
-    out[idx] = recurrent(_sub(p, idx))
-    return out
+    return Chain(p, states).recurrent_states()
 
 
 def settling(p: csr_matrix, states: np.ndarray, start: np.ndarray, q: float, at_least: int = 0) -> Settling:
     """How ``start`` (n,) settles under p, the chain restricted to ``states`` (a face set
     closed under p holding start's support, e.g. the stable faces), and the distribution
     after N_q wobbles, or ``at_least`` if more."""
-    idx = np.flatnonzero(states)
-    sub = _sub(p, idx)
-    rec = recurrent(sub)
-    t = ~rec
-    pi = np.asarray(start, dtype=np.float64)[idx]
-    full = np.zeros(len(start))
-    if not t.any() or pi[t].sum() <= 0:
-        n = at_least
-        v = _power_apply(_dense(sub), pi, n) if n else pi
-        full[idx] = v
-        return Settling(0, 0.0, full)
-    qm = _block(sub, t)
-    expected = float(pi[t] @ _solve(qm))
-    n, v = _first(_dense(sub), pi, 1 - q, rows=True, mask=t)
-    if n is None:
-        return Settling(None, expected, None)
-    if n < at_least:
-        v = _power_apply(_dense(sub), v, at_least - n)
-    full[idx] = v
-    return Settling(n, expected, full)
+    return Chain(p, states).settling(start, q, at_least)
 
 
 def worst(p: csr_matrix, states: np.ndarray, q: float, cap: int | None = None) -> Settling:
     """The slowest single start face among ``states``: N_q and the expected wobbles of
-    the start face that needs the most (each the maximum over the faces).  With ``cap``,
-    N_q is counted up to it only (``cap`` means at least that many: cheap for a slow chain)."""
-    idx = np.flatnonzero(states)
-    sub = _sub(p, idx)
-    t = ~recurrent(sub)
-    if not t.any():
-        return Settling(0, 0.0)
-    qm = _block(sub, t)
-    n, _ = _first(qm, np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)
-    return Settling(n, float(_solve(qm).max()))
+    the start face that needs the most (``Chain.worst``)."""
+    return Chain(p, states).worst(q, cap)
 
 
 def after(p: csr_matrix, start: np.ndarray, n: int) -> np.ndarray:

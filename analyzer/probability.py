@@ -23,13 +23,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
-
 from . import markov
 from .angles import Transitions
 from .classes import ClassHierarchy
 from .cover import from_bits, to_bits
+from .digraph import strong_components
 from .drop import DROP_MODEL, Drop, drop
 from .feeder import Feeder
 from .frozen import ReadOnlyArrays
@@ -126,13 +124,14 @@ class Wobbling:
         self.settle = self.drop.settles_on
         self.tips = tips(faces, com, self.stable)
         self.landing = tilted_landing(self.settle)
-        self.made: dict = {}  # tilt -> (Moves, kernel)
+        self.made: dict = {}  # tilt -> (Moves, kernel, its chain among the stable faces)
         self.chosen: dict = {}  # action -> tilt
 
     def _make(self, tilts) -> None:
         new = sorted(set(tilts) - set(self.made))
         for tilt, m in zip(new, moves_at(self.tips, new, self.landing)):
-            self.made[tilt] = (m, kernel_of(m, self.stable, self.settle))
+            p = kernel_of(m, self.stable, self.settle)
+            self.made[tilt] = (m, p, markov.Chain(p, self.stable))
 
     def tilts(self, spectrum: Spectrum, hierarchy: ClassHierarchy, strategies) -> Spectrum:
         """The spectrum with the tilt of every action the ``strategies`` use chosen by
@@ -153,9 +152,9 @@ class Wobbling:
                 # to settle, counted up to one past the feeder's limit (beyond, every tilt is
                 # slow to settle), then its expected wobbles (to 1e-9: equal costs must tie,
                 # not go by roundoff).
-                p = self.made[tilt][1]
-                stuck = int((markov.recurrent_states(p, stable) & moving).sum())
-                w = markov.worst(p, stable, q, cap=feeder.max_repetitions + 1)
+                chain = self.made[tilt][2]
+                stuck = int((chain.recurrent_states() & moving).sum())
+                w = chain.worst(q, cap=feeder.max_repetitions + 1)
                 return (stuck, w.repetitions, round(w.expected, 9))
             self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost)
         return with_tilts(spectrum, self.chosen)
@@ -173,8 +172,8 @@ class Wobbling:
             if actions not in memo:
                 before = odds(actions[:-1])
                 k = actions[-1]
-                p = self.made[tilt_of[k]][1]
-                s = markov.settling(p, stable, before.final, q, at_least=1)
+                _, p, chain = self.made[tilt_of[k]]
+                s = chain.settling(before.final, q, at_least=1)
                 if s.repetitions is None:
                     # Never settled in practice: the distribution after LIMIT wobbles.
                     reps, after = None, markov.after(p, before.final, markov.LIMIT)
@@ -210,7 +209,8 @@ def _start(dropped: np.ndarray, settle: np.ndarray, initial) -> np.ndarray:
 def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: np.ndarray, stable: np.ndarray,
                  settle: np.ndarray, wobbles: dict) -> KernelCheck:
     """Compare the physics with the planner's graphs: the flat settling (action 0), and for
-    each used action ({action: (Moves at its tilt, kernel)}) every tip the kernel makes and
+    each used action ({action: (Moves at its tilt, kernel, its ``markov.Chain`` among the
+    stable faces)}) every tip the kernel makes and
     where it lands.  The planner's one-action outcome from a face is S & F_k({face}), the
     resting faces of the recurrent classes of G_k it reaches (docs/theory.md, (B))."""
     n = hierarchy.n
@@ -227,14 +227,14 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
         if graph != 1 << to:
             differs.append((0, f, tuple(from_bits(graph)), (to,)))
     level = dict(zip(zip(src.tolist(), dst.tolist()), lv.tolist()))
-    for k, (m, p) in sorted(wobbles.items()):
+    for k, (m, _, chain) in sorted(wobbles.items()):
         reach = _reach_bits(n, src[lv <= k], dst[lv <= k])
         for a, d, g in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist()):
             # Back where it started (a wobble that did not move it), or the first tip an
             # edge of G_k and the rest a path of G_k.
             if g != a and (level[a, d] > k or not reach[d] >> g & 1):
                 outside.append((k, a, g))
-        physics = _absorbing(p, stable)
+        physics = _absorbing(chain)
         kept = to_bits(hierarchy.recurrent_at(k)) & resting
         for f in np.flatnonzero(stable).tolist():
             graph = reach[f] & kept
@@ -245,8 +245,7 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
 
 def _reach_bits(n: int, src: np.ndarray, dst: np.ndarray) -> list:
     """Per face the bitset of the faces reachable from it along the edges src -> dst."""
-    graph = csr_matrix((np.ones(len(src), dtype=np.int8), (src, dst)), shape=(n, n))
-    n_comp, label = connected_components(graph, directed=True, connection="strong")
+    n_comp, label = strong_components(n, src, dst)
     own = [0] * n_comp
     for v, c in enumerate(label.tolist()):
         own[c] |= 1 << v
@@ -279,19 +278,15 @@ def _closure(label: np.ndarray, own: list, src, dst) -> list:
     return [done[c] for c in label.tolist()]
 
 
-def _absorbing(p, states: np.ndarray) -> dict:
-    """{face: bitset of the recurrent faces of p's chain reachable from it} over ``states``."""
-    idx = np.flatnonzero(states)
-    sub = csr_matrix(p[np.ix_(idx, idx)]) if isinstance(p, np.ndarray) else p[idx][:, idx].tocsr()
-    rec = markov.recurrent(sub)
-    _, label = connected_components(sub, directed=True, connection="strong")
+def _absorbing(chain: markov.Chain) -> dict:
+    """{face: bitset of the recurrent faces of the chain reachable from it} over its states."""
+    idx, label = chain.idx.tolist(), chain.label
     own = [0] * (label.max() + 1 if len(label) else 0)
-    for v, c in enumerate(label.tolist()):
-        if rec[v]:
-            own[c] |= 1 << int(idx[v])
-    coo = sub.tocoo()
-    bits = _closure(label, own, coo.row, coo.col)
-    return {int(idx[v]): bits[v] for v in range(len(idx))}
+    for v, (c, r) in enumerate(zip(label.tolist(), chain.rec.tolist())):
+        if r:
+            own[c] |= 1 << idx[v]
+    bits = _closure(label, own, chain.rows, chain.cols)
+    return dict(zip(idx, bits))
 
 
 # ----------------------------------------------------------------------------- Python API
