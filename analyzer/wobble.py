@@ -144,15 +144,7 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     n = faces.n
     # The span of an unstable face: its entry sectors are contiguous, so it runs from the
     # sector no other one ends at, over their total width.
-    span_start, span_width = np.zeros(n), np.zeros(n)
-    in_start, in_width = np.mod(at_second, TWO_PI), np.mod(at_first - at_second, TWO_PI)
-    for f in np.flatnonzero(~stable).tolist():
-        rows = np.flatnonzero(entry & (src == f))
-        if len(rows):
-            ends = np.mod(in_start[rows] + in_width[rows], TWO_PI)
-            gap = np.min(np.abs(np.mod(in_start[rows][:, None] - ends[None, :] + math.pi, TWO_PI) - math.pi), axis=1)
-            span_start[f] = in_start[rows][np.argmax(gap)]
-            span_width[f] = in_width[rows].sum()
+    span_start, span_width = _spans(n, src, entry, np.mod(at_second, TWO_PI), np.mod(at_first - at_second, TWO_PI))
     seg = np.linalg.norm(a + np.clip(np.einsum("ij,ij->i", foot - a, b - a) / np.einsum("ij,ij->i", b - a, b - a),
                                      0.0, 1.0)[:, None] * (b - a) - foot, axis=1)
     rank = np.empty(len(order), dtype=np.int64)
@@ -169,6 +161,34 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
                 tan_edge_in=np.where(entry, -s / height[src], 0.0)[order], span_start=span_start,
                 span_width=span_width, nearest=nearest,
                 unfold=np.mod(unfold, TWO_PI)[order], stable=stable.copy())
+
+
+def _spans(n: int, src: np.ndarray, entry: np.ndarray, in_start: np.ndarray, in_width: np.ndarray) -> tuple:
+    """(span_start, span_width) per face (``Tips``): of each face's entry sectors (rows
+    src == f, entry) the one whose start is farthest from every sector's end (the first
+    such row), and their total width; 0 where a face has none.  All faces at once."""
+    rows = np.flatnonzero(entry)
+    rows = rows[np.argsort(src[rows], kind="stable")]  # by face, each face's rows ascending
+    face = src[rows]
+    count = np.bincount(face, minlength=n)
+    first = np.cumsum(count) - count
+    # Every (row, row of the same face) pair: the start's distance to the other's end.
+    size = count[face]
+    a = np.repeat(np.arange(len(rows)), size)
+    b = first[face][a] + np.arange(len(a)) - np.repeat(np.cumsum(size) - size, size)
+    ends = np.mod(in_start[rows] + in_width[rows], TWO_PI)
+    gap = np.abs(np.mod(in_start[rows][a] - ends[b] + math.pi, TWO_PI) - math.pi)
+    gap = np.minimum.reduceat(gap, np.cumsum(size) - size) if len(gap) else gap
+    # The first row of largest gap per face: sort by (face, -gap, row).
+    best = np.lexsort((np.arange(len(rows)), -gap, face))
+    lead = best[np.searchsorted(face[best], np.flatnonzero(count))]
+    span_start, span_width = np.zeros(n), np.zeros(n)
+    span_start[face[lead]] = in_start[rows[lead]]
+    # Summed as ``ndarray.sum`` does (pairwise from 8 terms on: such faces one at a time).
+    span_width[:] = np.bincount(face, in_width[rows], minlength=n)
+    for f in np.flatnonzero(count >= 8).tolist():
+        span_width[f] = in_width[rows[first[f]:first[f] + count[f]]].sum()
+    return span_start, span_width
 
 
 def _frame(normals):
