@@ -257,6 +257,17 @@ class _Items:
     def take(self, keep):
         return _Items(*(getattr(self, f)[keep] for f in self.FIELDS))
 
+    @staticmethod
+    def join(a: "_Items", b: "_Items") -> "_Items":
+        """The items of a, then those of b (paths padded with -1 on the right; an empty
+        group adds nothing, so it is left out)."""
+        if not len(b):
+            return a
+        if not len(a):
+            return b
+        return _Items(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in _Items.FIELDS[:-1]),
+                      _stack_paths(a.path, b.path))
+
 
 def _overlap(a, w, c, v):
     """The overlap of the arcs [a, a + w] and [c, c + v] (each at most a half-turn, so
@@ -446,20 +457,21 @@ class _QuasiStatic:
                         emit(items.origin[rows], self.settle[items.face[rows]], items.width[rows])
                     items = items.take(~seen)
                 moving = items.k >= 0
-                crossed, rest = self._at_once(items.take(moving))
-                rest = _Items(*(np.concatenate([getattr(rest, f), getattr(items.take(~moving), f)])
-                                if f != "path" else _stack_paths(rest.path, items.take(~moving).path)
-                                for f in _Items.FIELDS))
+                if moving.any():
+                    crossed, rest = self._at_once(items.take(moving))
+                    rest = _Items.join(rest, items.take(~moving))
+                else:  # (no immediate move to look for: all at rest)
+                    crossed, rest = items.take(moving), items
                 if phase == "rising":
-                    tipped, top = self._rising_rest(rest)
+                    tipped, top = self._rising_rest(rest) if len(rest) else (rest, rest)
                     falling.append(top)
                 else:
                     done = self.stable[rest.face]
                     emit(rest.origin[done], rest.face[done], rest.width[done])
-                    tipped, missed = self._falling_rest(rest.take(~done))
+                    away = rest.take(~done)
+                    tipped, missed = self._falling_rest(away) if len(away) else (away, away)
                     emit(missed.origin, self.settle[missed.face], missed.width)  # a ray missing the face
-                items = _Items(*(np.concatenate([getattr(crossed, f), getattr(tipped, f)]) if f != "path"
-                                 else _stack_paths(crossed.path, tipped.path) for f in _Items.FIELDS))
+                items = _Items.join(crossed, tipped)
             if phase == "rising":
                 # From the top, at rest (k < 0: the wobble's own tilt), a fresh path.
                 tops = [x for x in falling if len(x)]
