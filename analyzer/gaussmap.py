@@ -110,7 +110,8 @@ class GaussMap(ReadOnlyArrays):
             # Every side of every line's region: where the ray p + t p meets it, p + t p = c0 + s (c1 - c0).
             count = ptr[r + 1] - ptr[r]
             line = np.repeat(np.arange(len(live)), count)
-            side = np.arange(len(line)) - np.repeat(np.cumsum(count) - count, count)
+            first = np.cumsum(count) - count
+            side = np.arange(len(line)) - first[line]
             c0 = ptr[r][line] + side
             c1 = ptr[r][line] + (side + 1) % count[line]
             xa, xb = self.ring_x[c0], self.ring_x[c1]
@@ -123,9 +124,11 @@ class GaussMap(ReadOnlyArrays):
                 s = (q[:, 0] * rhs[:, 1] - q[:, 1] * rhs[:, 0]) / det
             ok = (det != 0) & (s >= -1e-9) & (s <= 1 + 1e-9)
             t = np.where(ok, t, -np.inf)
-            # The side with the largest t (a ray starting on the boundary meets it at t = 0).
-            order = np.lexsort((-t, line))
-            best = order[np.searchsorted(line[order], np.arange(len(live)))]
+            # The side with the largest t (a ray starting on the boundary meets it at t = 0),
+            # the first such side of each line's (contiguous) block.
+            top = t == np.maximum.reduceat(t, first)[line]
+            at = np.flatnonzero(top)
+            best = at[np.searchsorted(line[at], np.arange(len(live)))]
             if not np.all(ok[best]):
                 raise GeometryError("a flow line misses its vertex region (inconsistent hull)")
             along = np.clip(s[best], 0.0, 1.0)
