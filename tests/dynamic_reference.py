@@ -3,6 +3,8 @@ graph on the resting faces (plain reachability, recurrence by its textbook defin
 and a breadth-first search over beliefs that assumes nothing."""
 from __future__ import annotations
 
+from reference import reach
+
 
 class DynamicReference:
     def __init__(self, plan):
@@ -17,23 +19,13 @@ class DynamicReference:
             self.adj.append(adj)
         self.rec = [self._recurrent(a) for a in self.adj]
 
-    @staticmethod
-    def _reach(adj, start):
-        seen, stack = set(start), list(start)
-        while stack:
-            for w in adj[stack.pop()]:
-                if w not in seen:
-                    seen.add(w)
-                    stack.append(w)
-        return seen
-
     def _recurrent(self, adj):
-        reach = {v: self._reach(adj, [v]) for v in adj}
-        return frozenset(v for v in adj if all(v in reach[u] for u in reach[v]))
+        reached = {v: reach(adj, [v]) for v in adj}
+        return frozenset(v for v in adj if all(v in reached[u] for u in reached[v]))
 
     def wobble(self, belief, k) -> frozenset:
         """Repeated wobbles at action k: the recurrent faces reachable from the belief."""
-        return frozenset(f for f in self._reach(self.adj[k], belief) if f in self.rec[k])
+        return frozenset(f for f in reach(self.adj[k], belief) if f in self.rec[k])
 
     def apply(self, belief, actions) -> frozenset:
         belief = frozenset(belief)

@@ -7,6 +7,17 @@ from __future__ import annotations
 import math
 
 
+def reach(adj, start) -> set:
+    """The vertices reachable from ``start`` in the digraph ``adj`` (vertex -> successors)."""
+    seen, stack = set(start), list(start)
+    while stack:
+        for w in adj[stack.pop()]:
+            if w not in seen:
+                seen.add(w)
+                stack.append(w)
+    return seen
+
+
 class Reference:
     def __init__(self, n: int, src, dst, angle, levels):
         self.n = n
@@ -22,23 +33,13 @@ class Reference:
         self.resting = frozenset(f for f in range(n) if self.rec[0][f])
         # F_k({f}) for every level and face; F_k(X) is the union over f in X.
         self.single = [
-            [frozenset(g for g in self._reach(adj, [f]) if rec[g]) for f in range(n)]
+            [frozenset(g for g in reach(adj, [f]) if rec[g]) for f in range(n)]
             for adj, rec in zip(self.adj, self.rec)
         ]
 
-    @staticmethod
-    def _reach(adj, start):
-        seen, stack = set(start), list(start)
-        while stack:
-            for w in adj[stack.pop()]:
-                if w not in seen:
-                    seen.add(w)
-                    stack.append(w)
-        return seen
-
     def _recurrent(self, adj):
-        reach = [self._reach(adj, [v]) for v in range(self.n)]
-        return [all(v in reach[u] for u in reach[v]) for v in range(self.n)]
+        reached = [reach(adj, [v]) for v in range(self.n)]
+        return [all(v in reached[u] for u in reached[v]) for v in range(self.n)]
 
     def project(self, k: int, belief) -> frozenset:
         """F_{A_k}: recurrent faces of G_k reachable from the belief (no settling)."""

@@ -12,6 +12,7 @@ from analyzer import PlanParams, analyze_part
 from analyzer.shapes import random_polytope
 
 from dynamic_reference import DynamicReference
+from reference import reach
 from parts import random_parts
 
 SETTINGS = settings(max_examples=5, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -31,7 +32,7 @@ def pinned(seed, n=12):
 
 
 def reach_is_nested(ref):
-    return all(ref._reach(ref.adj[k], [f]) <= ref._reach(ref.adj[k + 1], [f])
+    return all(reach(ref.adj[k], [f]) <= reach(ref.adj[k + 1], [f])
                for k in range(ref.m) for f in ref.resting)
 
 

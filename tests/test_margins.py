@@ -17,7 +17,7 @@ from analyzer.shapes import box
 from analyzer.spectrum import robust_windows
 
 from parts import UNLIMITED, random_parts
-from reference import Reference
+from reference import Reference, reach
 
 
 # -- an independent check of what a plan relies on ------------------------------------
@@ -31,9 +31,9 @@ def relied_on(plan, actions):
                     [plan.spectrum.tilt[a] for a in actions])
     belief, steps, visited = frozenset(plan.initial), [], set(plan.initial)
     for k, a in enumerate(actions, start=1):
-        reach = ref._reach(ref.adj[k], belief)
-        steps.append((float(plan.spectrum.tilt[a]), reach, ref.project(k, belief)))
-        visited |= reach
+        reached = reach(ref.adj[k], belief)
+        steps.append((float(plan.spectrum.tilt[a]), reached, ref.project(k, belief)))
+        visited |= reached
         belief = ref.wobble(belief, k)
     return steps, visited, belief
 
