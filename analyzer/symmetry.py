@@ -115,9 +115,14 @@ class _Geometry:
         self.areas = faces.areas
         self.length = tol * faces.size  # the distance tolerance
         self.height = -(faces.normals @ com + faces.offsets)
-        # reach_i: the farthest corner of face i from c (a normal's error moves it most).
+        # reach_i: the farthest corner of face i from c; spread_i: from the foot of c on the
+        # face's plane (what a normal's error, turning the plane about that foot, moves).
         starts = np.concatenate([[0], np.cumsum([len(p) for p in faces.polygons])[:-1]])
-        self.reach = np.maximum.reduceat(np.linalg.norm(np.vstack(faces.polygons) - com, axis=1), starts)
+        corners = np.vstack(faces.polygons) - com
+        face_of = np.repeat(np.arange(self.n), [len(p) for p in faces.polygons])
+        self.reach = np.maximum.reduceat(np.linalg.norm(corners, axis=1), starts)
+        tangent = corners - self.height[face_of, None] * self.normals[face_of]
+        self.spread = np.maximum.reduceat(np.linalg.norm(tangent, axis=1), starts)
         self.tree = cKDTree(self.normals)
         self.probe = np.argsort(-self.areas, kind="stable")[:8]
         order = np.argsort(self.height, kind="stable")
@@ -188,13 +193,20 @@ class _Geometry:
         return (v * flip[..., None, :]) @ ut
 
     def error(self, rots: np.ndarray, perms: np.ndarray) -> np.ndarray:
-        """For each map and permutation (or one of each), a bound on the distance from
-        any corner of a moved face to its image's plane, in the mesh's units: corner p of
-        face i (|p - c| <= reach_i) lies within |h_i - h_j| + reach_i |R n_i - n_j| of
-        plane j, since R n_i . R (p - c) = h_i."""
+        """For each map and permutation (or one of each), the largest ``misfit`` of a
+        moved face to its image's plane, in the mesh's units."""
         moved = self.normals @ np.swapaxes(rots, -1, -2)
         gap = np.linalg.norm(moved - self.normals[perms], axis=-1)
-        return (np.abs(self.height - self.height[perms]) + self.reach * gap).max(axis=-1)
+        return self.misfit(np.arange(self.n), perms, gap).max(axis=-1)
+
+    def misfit(self, i, j, gap):
+        """A bound on the distance from any corner of face i, moved by R, to the plane of
+        face j, where gap = |R n_i - n_j|: a corner is c + h_i n_i + t (t in the plane, |t| <=
+        spread_i), so its distance is |h_i - h_j - h_i gap^2 / 2 + (n_j - R n_i) . R t|.
+        (The farthest corner times the gap would reject a small face near an axis whose
+        merged triangles differ a little from its image's: a capsule's pole cap.)"""
+        h = self.height[i]  # i, j and gap broadcast together
+        return np.abs(h - self.height[j]) + np.abs(h) * gap ** 2 / 2 + self.spread[i] * gap
 
     def verify(self, guess: np.ndarray):
         """(map, permutation) if the map ``guess`` is, once fitted, a symmetry; else None."""
@@ -202,7 +214,7 @@ class _Geometry:
         # Most wrong candidates already send one of the largest faces nowhere near a face.
         dist, idx = self.tree.query(self.normals[self.probe] @ guess.T)
         slack = 10 * self.length
-        if np.any(np.abs(self.height[self.probe] - self.height[idx]) + self.reach[self.probe] * dist > slack):
+        if np.any(self.misfit(self.probe, idx, dist) > slack):
             return None
         rot = guess
         perm = None
@@ -211,7 +223,7 @@ class _Geometry:
             k = min(4, self.n)
             dist, idx = self.tree.query(moved, k=k)
             dist, idx = dist.reshape(self.n, k), idx.reshape(self.n, k)
-            cost = np.abs(self.height[:, None] - self.height[idx]) + self.reach[:, None] * dist
+            cost = self.misfit(np.arange(self.n)[:, None], idx, dist)
             new = idx[np.arange(self.n), np.argmin(cost, axis=1)]
             if np.unique(new).size != self.n:
                 return None

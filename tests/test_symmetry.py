@@ -233,3 +233,38 @@ def test_relabelling_by_a_detected_rotation_keeps_transitions_and_classes(name, 
         for classes in plan.hierarchy.classes:
             assert {tuple(sorted(perm[list(c)].tolist())) for c in classes} == set(classes)
     assert set(plan.hierarchy.resting.nonzero()[0].tolist()) == {f for m in plan.poses.members for f in m}
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(1e-4, 0.3))
+def test_misfit_bounds_every_corner_distance(seed, turn):
+    """The check's bound (``_Geometry.misfit``) is never below the true distance from a
+    moved face's corners to its image's plane, for maps near and far from a symmetry."""
+    from analyzer.symmetry import _Geometry
+    rng = np.random.default_rng(seed)
+    plan = analyze_part(random_polytope(rng, 20))
+    f, c = plan.faces, plan.com
+    geo = _Geometry(f, c, 1e-4)
+    R = Rotation.from_rotvec(turn * Rotation.random(random_state=seed % 2**31).as_rotvec()).as_matrix()
+    j = rng.permutation(f.n)
+    gap = np.linalg.norm(f.normals @ R.T - f.normals[j], axis=1)
+    bound = geo.misfit(np.arange(f.n), j, gap)
+    for i in range(f.n):
+        moved = (f.polygons[i] - c) @ R.T
+        true = np.abs(moved @ f.normals[j[i]] - geo.height[j[i]]).max()
+        assert true <= bound[i] * (1 + 1e-9) + 1e-12
+
+
+def test_a_capsule_whose_pole_caps_merged_unevenly_keeps_its_group(tmp_path):
+    """trimesh's 38-segment capsule subdivided three times (185k triangles, float32 STL):
+    qhull merges each pole-fan sliver into the triangle on one side or the other, so a
+    pole face and its image differ by a sliver (normals 1.5e-3 rad apart) while every
+    corner stays within 1e-5 of the size of the image's plane.  The farthest-corner bound
+    rejected every rotation (order 1); D38 is order 76."""
+    import trimesh
+    mesh = trimesh.creation.capsule(height=1, radius=0.5, count=[38, 38])
+    for _ in range(3):
+        mesh = mesh.subdivide()
+    path = tmp_path / "capsule.stl"
+    mesh.export(path)
+    assert analyze_part(path).poses.symmetry.order == 76
