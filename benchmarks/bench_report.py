@@ -8,8 +8,9 @@ pdf="all" (plus the booklet), printing wall-clock seconds per part of each: cold
 report file removed first, the best of --repeat renders) and warm (rendered again with
 nothing changed, which redraws nothing).  With --copies K every part document is listed
 K times under new ids, to see the steady per-part cost of a big catalog once worker
-start-up is amortised.  With --jobs 1 everything renders in this process, so its CPU
-time (robust to other load on the machine) is printed too.  Then the booklet's size, and
+start-up is amortised.  With --jobs 1 everything renders in this process and the forked
+children it draws the parts in, so their CPU time (robust to other load on the machine) is
+printed too.  Then the booklet's size, and
 the cost of joining it alone: ``assemble`` of the part PDFs in a fresh process, its time
 and its peak RSS.  Prints figures only; nothing is asserted.
 
@@ -61,15 +62,23 @@ def replicate(out: Path, rows: list, copies: int) -> list:
 def clear_reports(out: Path) -> None:
     """Remove every file the reports wrote, so the next render starts from scratch."""
     shutil.rmtree(out / "assets", ignore_errors=True)
-    for p in [out / "index.html", out / "report.pdf", *(out / "parts").glob("*.html"), *(out / "parts").glob("*.png")]:
+    for p in [out / "index.html", out / "report.pdf", *(out / "parts").glob("*.html"), *(out / "parts").glob("*.png"),
+              *(out / "parts").glob("*_thumb.svg"), *(out / "parts").glob("*_sheet.pdf")]:
         p.unlink(missing_ok=True)
 
 
+def cpu_s() -> float:
+    """CPU seconds of this process and of its children that have ended: the parts are
+    drawn in forked children (``analyzer.isolation``), which this process reaps."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def timed(out: Path, jobs: int, pdf: str) -> tuple:
-    """Wall-clock and this process's CPU seconds of one render."""
-    t, c = time.perf_counter(), time.process_time()
+    """Wall-clock and CPU seconds (this process and its drawing children) of one render."""
+    t, c = time.perf_counter(), cpu_s()
     render_reports(out, jobs=jobs, pdf=pdf)
-    return time.perf_counter() - t, time.process_time() - c
+    return time.perf_counter() - t, cpu_s() - c
 
 
 ASSEMBLE = """
