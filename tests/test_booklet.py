@@ -74,6 +74,10 @@ def pixels(im: Image.Image) -> np.ndarray:
     return np.asarray(im)
 
 
+#: The booklet page (of a part's four) each figure is drawn on.
+PAGE_OF = {"views": 0, "spectrum": 0, "margin": 1, "odds": 1, "poses": 1, "classes": 2, "graphs": 2}
+
+
 def test_figures_are_vector_drawings_whose_text_the_pdf_holds(results):
     """A 3-D part's booklet pages draw its figures as vectors (no image), and every text of
     the drawings is in the PDF's text, uncut, on the page that shows it."""
@@ -84,7 +88,7 @@ def test_figures_are_vector_drawings_whose_text_the_pdf_holds(results):
         with pikepdf.open(results / stamp["pdf"]) as pdf:
             assert all("/XObject" not in page.Resources for page in pdf.pages), row.part
         pages = [" ".join(p.split()) for p in pdftotext_pages(results / stamp["pdf"])]
-        for kind, at in (("views", 0), ("spectrum", 0), ("classes", 1), ("graphs", 1)):
+        for kind, at in PAGE_OF.items():
             if kind in figs:
                 for t in figs[kind].texts:
                     if t.role in ("title", "inset", "legend", "axis"):
@@ -151,9 +155,9 @@ def test_pages_and_text_where_they_belong(results):
             assert name in pages[at] and doc["error"] in pages[at]
             at += 1
             continue
-        first, second, sheet = pages[at], pages[at + 1], pages[at + 2]
+        first, robust, second, sheet = pages[at:at + PAGES_PER_PART]
         at += PAGES_PER_PART
-        assert name in first and name in second and name in sheet and "Operator's sheet" in sheet
+        assert all(name in p for p in (first, robust, second, sheet)) and "Operator's sheet" in sheet
         for flag in doc["flags"]:
             assert flag["code"] in first, (row.part, flag["code"])
         for o in doc["orientable_faces"]:
@@ -185,7 +189,7 @@ def test_figures_are_centred_never_enlarged_and_within_the_width(results):
         if doc["status"] != "ok":
             continue
         figs = part_figures(part_view(doc, row))
-        kinds = [["views", "spectrum"], ["classes", "graphs"]]
+        kinds = [[k for k, at in PAGE_OF.items() if at == page] for page in range(3)]
         for page, names in zip(placements(results / stamp["pdf"]), kinds):
             drawings = [figs[k] for k in names if k in figs]
             assert len(page) == len(drawings), row.part

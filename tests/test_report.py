@@ -107,15 +107,20 @@ def test_index_lists_flagged_and_failed_parts_first(results):
     assert 0 < sum(marks) < len(marks)
 
 
+def table(page, table_id: str) -> list:
+    """The rows of a page's table as {header text: cell text}."""
+    t = page.find(f".//{NS}table[@id='{table_id}']")
+    heads = ["".join(th.itertext()).strip() for th in t.find(f"{NS}thead/{NS}tr")]
+    return [dict(zip(heads, ("".join(td.itertext()).strip() for td in tr))) for tr in t.find(f"{NS}tbody")]
+
+
 def test_operator_table_shows_the_json_strategy(results):
     row = next(r for r in summary_rows(results) if r["part"] == "demo/split_coin")
     doc_json = json.loads((results / row["json"]).read_text(encoding="utf-8"))
     strategy = doc_json["orientable_faces"][0]
-    page = parse((results / row["json"]).with_suffix(".html"))
-    body = page.find(f".//{NS}table[@id='operator']/{NS}tbody")
-    cells = [["".join(td.itertext()) for td in tr] for tr in body]
-    assert [c[1] for c in cells[1:]] == [f"{t:.2f}" for t in strategy["tilts_deg"]]
-    assert cells[-1][4] == "{" + ", ".join(map(str, [strategy["face"]])) + "}"
+    rows = table(parse((results / row["json"]).with_suffix(".html")), "operator")
+    assert [r["tilt to set (°)"] for r in rows[1:]] == [f"{t:.2f}" for t in strategy["tilts_deg"]]
+    assert rows[-1]["part then rests on one of"] == "{" + ", ".join(map(str, [strategy["face"]])) + "}"
 
 
 def test_replaying_each_outcome_from_the_json_gives_the_planner_outcome(results):

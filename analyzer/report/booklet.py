@@ -1,6 +1,7 @@
-"""The PDF design-review booklet: a summary page, then three pages per analysed part (its
-figures and operator's table, its class diagram, its operator's sheet; one page per failed
-part), written with the small page writer of ``analyzer.report.pdf``.
+"""The PDF design-review booklet: a summary page, then four pages per analysed part (its
+figures and operator's table; how robust and how often: its centre-of-mass margin, its
+probabilities, its poses and what would fix it; its class diagram; its operator's sheet;
+one page per failed part), written with the small page writer of ``analyzer.report.pdf``.
 
 A 3-D part's pages draw the same vector figures as its HTML page's SVG files (canvas.py);
 a planar part's show its PNG figures, embedded as they are on disk.  Text is set in the
@@ -18,11 +19,14 @@ from pathlib import Path
 import pikepdf
 from PIL import Image
 
-from .model import PartView, RunView
-from .pdf import A4, Document, Page, fit, save, text_width
+from ..advice import advice_lines
+from ..text import margin_lines
 from .canvas import Canvas
-from .numbers import deg
+from .draw import plain
+from .model import PartView, RunView
+from .numbers import deg, seconds, share
 from .numbers import faces as faces_label
+from .pdf import A4, Document, Page, fit, save, text_width
 from .sheets import DPI, clip
 from .views import REST_VIEW, draw_view
 
@@ -30,7 +34,7 @@ PT = 72.0  # points per inch
 PAGE_W, PAGE_H = A4[0] / PT, A4[1] / PT
 CREATOR = "analyzer"
 #: Booklet pages of an analysed part.
-PAGES_PER_PART = 3
+PAGES_PER_PART = 4
 #: Parts listed on the summary page; the rest are in index.html.
 SUMMARY_ROWS = 60
 #: Left margin, width of a text line and the lowest a line may reach (inches).
@@ -40,13 +44,14 @@ LINE = PAGE_W - 2 * MARGIN
 #: WIDTH wide and as tall as their slot allows; the text follows them.
 TOP, GAP, WIDTH = 1.0, 0.15, PAGE_W - 0.7
 VIEWS_MAX_H, SPECTRUM_MAX_H, CLASSES_MAX_H, GRAPHS_MAX_H = 3.2, 3.4, 5.9, 2.2
+MARGIN_MAX_H, ODDS_MAX_H, POSES_MAX_H = 3.0, 2.6, 2.4
 #: Font sizes (points): page title, subtitle, summary table, part text, failure text.
 TITLE, SUBTITLE, SUMMARY, MONO, BODY = 13, 8, 7, 7.5, 9
 
 
 def pages_for(rows) -> int:
-    """Pages the booklet will have for these rows (summary, 3 per ok part: figures, class
-    diagram, operator's sheet; 1 per failed part)."""
+    """Pages the booklet will have for these rows (summary, 4 per ok part: figures, margins
+    and odds, class diagram, operator's sheet; 1 per failed part)."""
     return 1 + sum(PAGES_PER_PART if r.status == "ok" else 1 for r in rows)
 
 
@@ -65,15 +70,18 @@ def summary_text(run: RunView, rows) -> str:
              "planner: " + ", ".join(f"{k}={v}" for k, v in r.get("params", {}).items()),
              "feeder: " + ", ".join(f"{k}={v}" for k, v in r.get("feeder", {}).items()),
              "flags: " + (", ".join(f"{c} ×{n}" for c, n in run.flag_counts) or "none"), "",
-             f"This booklet: {len(rows)} part(s), flagged and failed first, three pages each (figures, class diagram, operator's sheet; one if failed).", ""]
-    head = f"{'part':<44} {'status':<6} {'faces':>5} {'orient.':>7} {'wobbles':>7} {'window°':>8}  flags"
+             f"This booklet: {len(rows)} part(s), flagged and failed first, four pages each (figures, margins and "
+             "odds, class diagram, operator's sheet; one if failed).", ""]
+    head = (f"{'part':<36} {'status':<6} {'faces':>5} {'orient.':>7} {'wobbles':>7} {'window°':>8} {'reps':>5} "
+            f"{'margin%':>7}  flags")
     lines += [head, "-" * len(head)]
     for row in rows[:SUMMARY_ROWS]:
         v = row.values
         win = "" if v.get("min_window_deg") is None or not v.get("shortest_len") else deg(v["min_window_deg"])
-        lines.append(f"{clip(row.part, 44):<44} {row.status:<6} {_n(v.get('n_faces')):>5} "
-                     f"{_n(v.get('n_orientable')):>7} {_n(v.get('shortest_len')):>7} {win:>8}  "
-                     + clip(", ".join(row.flags), 40))
+        margin = "" if v.get("com_margin_feeder_pct") is None else f"{v['com_margin_feeder_pct']:.3g}"
+        lines.append(f"{clip(row.part, 36):<36} {row.status:<6} {_n(v.get('n_faces')):>5} "
+                     f"{_n(v.get('n_orientable')):>7} {_n(v.get('shortest_len')):>7} {win:>8} "
+                     f"{_n(v.get('repetitions')):>5} {margin:>7}  " + clip(", ".join(row.flags), 36))
     if len(rows) > SUMMARY_ROWS:
         lines.append(f"… and {len(rows) - SUMMARY_ROWS} more parts (see index.html)")
     return "\n".join(lines)
@@ -195,6 +203,12 @@ def write_part_pages(view: PartView, images: dict, path: Path, figs: dict | None
     page = _header(doc.page(), view.row.part, _subtitle(view))
     top = place(page, "spectrum", place(page, "views", TOP, VIEWS_MAX_H), SPECTRUM_MAX_H)
     _lines(page, top, _operator_text(view), "Courier", MONO)
+    page = _header(doc.page(), view.row.part, "how robust and how often: centre-of-mass margin, probabilities, poses, "
+                   "what would fix it")
+    top = TOP
+    for kind, max_h in (("margin", MARGIN_MAX_H), ("odds", ODDS_MAX_H), ("poses", POSES_MAX_H)):
+        top = _drawing(page, None if planar else figs.get(kind), top, max_h)
+    _lines(page, top, _robust_text(view), "Courier", MONO)
     graphs = "graphs" in (images if planar else figs)
     page = _header(doc.page(), view.row.part, "class diagram, transition graphs, orientable faces"
                    if graphs else "class diagram, orientable faces")
@@ -234,42 +248,131 @@ def operator_sheet(page: Page, view: PartView, figs: dict | None) -> Page:
     return page
 
 
+def _g(x) -> str:
+    return "?" if x is None else f"{x:g}"
+
+
+def _times(n) -> str:
+    return "until the part stops changing faces" if n is None else "once" if n == 1 else f"{n} times"
+
+
 def sheet_lines(view: PartView) -> list:
     """The operator's sheet as lines ('# ' starts a heading)."""
-    fd = view.doc.get("feeder", {})
-    planar = bool(view.doc.get("planar"))
+    doc = view.doc
+    fd = doc.get("feeder", {})
+    planar = bool(doc.get("planar"))
     move = "tilt" if planar else "wobble"
     out = ["# What to set",
-           f"Feeder: tilt accuracy {fd.get('tilt_accuracy_deg', '?')} deg, maximum tilt {fd.get('max_tilt_deg', '?')} deg, "
-           f"at most {fd.get('max_wobbles', '?')} {move}s."]
+           f"Feeder: tilt accuracy {_g(fd.get('tilt_accuracy_deg'))} deg, maximum tilt "
+           f"{_g(fd.get('max_tilt_deg'))} deg, at most {_g(fd.get('max_wobbles'))} {move}s."]
     if view.best is None:
         out += ["No sequence of tilts orients this part: do not run it on this feeder; ask the design engineer "
                 "(the part page says why)."]
         return out
+    if not view.best.get("feasible", True):
+        out.append("WARNING: this feeder cannot hold the plan below (see 'If it does not work'); run it only on a "
+                   "feeder within the limits the design engineer gives.")
     if not view.steps:
         out += [f"No {move} needed: the part already ends on {faces_label(view.final)} from any resting face."]
     for st in view.steps:
         side = ""
         if planar:
             side = " to the left" if st.tilt < 0 else " to the right"
-        how = ("then set the table flat" if planar else
-               "rock the table about every horizontal direction until the part stops changing faces, "
-               "then set the table flat")
+            how = "then set the table flat"
+        elif st.odds:
+            how = (f"wobble {_times(st.repetitions)} at {deg(abs(st.tilt))} deg (rock the table about every "
+                   "horizontal direction), then set the table flat")
+        else:
+            how = ("rock the table about every horizontal direction until the part stops changing faces, "
+                   "then set the table flat")
+        keep = ""
+        if st.has_robust and st.robust is not None:
+            keep = f"; best {deg(st.robust[0])}-{deg(st.robust[1])} deg, which also works for a part whose weight is a little off"
         out.append(f"Step {st.number}: set the table to {deg(abs(st.tilt))} deg{side} (any tilt "
-                   f"{deg(min(abs(st.lo), abs(st.hi)))}-{deg(max(abs(st.lo), abs(st.hi)))} deg works); {how}.")
-    out += ["# How many times",
-            f"Each step once, in order: {len(view.steps)} {move}(s) per part."]
+                   f"{deg(min(abs(st.lo), abs(st.hi)))}-{deg(max(abs(st.lo), abs(st.hi)))} deg works{keep}); {how}.")
+    out += ["# How many times"]
+    if view.odds and view.steps:
+        best = view.best
+        per = ", ".join(f"step {st.number} {_times(st.repetitions)}" for st in view.steps)
+        out.append(f"Wobble {per}: {_reps(best['repetitions'])} per part, {seconds(best['cycle_s'])} per part at "
+                   f"{_g(fd.get('wobble_s'))} s a wobble. Most parts settle sooner ({best['expected_wobbles']:.3g} wobbles "
+                   f"on average); the count makes {share(fd.get('settle_probability'))} of them settle.")
+    else:
+        out.append(f"Each step once, in order: {len(view.steps)} {move}(s) per part.")
     out += ["# What to expect",
             f"After the last step the part rests on {faces_label(view.final)} (the picture below)."]
+    if view.odds:
+        out.append(plain(_ends_text(view)[0].upper() + _ends_text(view)[1:]) + "; the rest are still on other faces "
+                   "and go round again.")
+    sim = doc.get("simulation")
+    if sim:
+        out.append(f"In a simulated replay (MuJoCo) it ended as planned from {sim['success']} of {sim['starts']} starts.")
     out += ["# If it does not work"]
+    acc = fd.get("tilt_accuracy_deg")
     out.append("Check the table's tilt against the window of the step: it must stay inside it "
-               f"(the feeder holds a tilt to +/-{fd.get('tilt_accuracy_deg', '?')} deg).")
+               + ("." if acc is None else f"(the feeder holds a tilt to +/-{acc / 2:g} deg)."))
     out.append("If the part ends on another face, start again from step 1: the steps work from any resting face.")
-    flags = view.doc.get("flags", [])
+    flags = doc.get("flags", [])
     for f in flags[:4]:
-        out.append(f"Known problem ({f['code']}): {f['reason']}.")
+        out.append(plain(f"Known problem ({f['code']}): {f['reason']}."))
+    if flags and advice_lines(doc):
+        out.append("The design engineer has advice on what would fix it (the part page, 'What would fix it').")
     out.append(f"Still wrong: stop and report part '{view.row.part}' to the design engineer.")
     return out
+
+
+def _wrapped(text: str, first: str = "  ", rest: str = "    ", width: int = 110) -> list:
+    return textwrap.wrap(plain(text), width, initial_indent=first, subsequent_indent=rest)
+
+
+def _robust_text(view: PartView) -> str:
+    """The margins, the probabilities, the feeder's own outcomes and the advice, as text."""
+    doc, best = view.doc, view.best or {}
+    lines = []
+    margin = margin_lines(doc, best) if view.margin is not None and not doc.get("planar") else []
+    if margin:
+        lines += ["How far the centre of mass may be off:"] + [x for m in margin for x in _wrapped(m.strip())]
+    elif view.margin is not None:
+        m = view.margin
+        lines += ["How far the centre of mass may be off:",
+                  *_wrapped(f"COM margin {m['radius']:.4g} ({100 * m['relative']:.3g} % of the part's size); "
+                            f"limited by: {m['limit']}")]
+    if view.odds:
+        lines += ["", "How often and how long:", *_wrapped(_ends_text(view)),
+                  *_wrapped(f"{_reps(best['repetitions'])} per part ({best['expected_wobbles']:.3g} expected), "
+                            f"{seconds(best['cycle_s'])} per part at {_g(doc['feeder'].get('wobble_s'))} s a wobble")]
+    outcomes = doc.get("feasible_outcomes") or []
+    if [o["faces"] for o in outcomes] != [o["faces"] for o in doc.get("outcomes", [])]:
+        lines += ["", "Within this feeder's limits, the smallest sets of faces it can drive the part to:"]
+        for o in outcomes[:6]:
+            tilts = ", ".join(f"{deg(t)}°" for t in o["tilts_deg"]) or "none"
+            lines += _wrapped(f"{faces_label(o['faces'], 12)}: {o['length']} wobble(s), tilts {tilts}")
+    advice = advice_lines(doc) if "advice" in doc else []
+    if advice:
+        lines += ["", "What would fix it (each checked by planning the part again):"]
+        for a in advice[:6]:
+            lines += _wrapped(a, "  - ", "    ")
+    sim = doc.get("simulation")
+    if sim:
+        lines += ["", "Simulated replay (MuJoCo):", *_wrapped(
+            f"ended as planned from {sim['success']} of {sim['starts']} starts, {sim['wobbles_per_step']} wobbles a "
+            f"step; {sim['wobbles_outside_model']} of {sim['wobbles']} wobbles outside the plan's model")]
+    return "\n".join(lines) or "No centre-of-mass margin, probabilities or advice in this part's document."
+
+
+def _reps(n) -> str:
+    return "uncountably many wobbles" if n is None else f"{n} wobble" + ("" if n == 1 else "s")
+
+
+def _ends_text(view: PartView) -> str:
+    """'ends on face 0 in 99.93 % of parts' (several faces: each with its share)."""
+    best = view.best
+    final = dict(best["steps"][-1]["distribution"]) if best.get("steps") else dict(view.doc["start_distribution"])
+    faces = sorted(best["faces"], key=lambda f: -final.get(f, 0.0))
+    if len(faces) == 1:
+        return f"ends on face {faces[0]} in {share(best['yield'])} of parts"
+    split = ", ".join(f"face {f} {share(final.get(f, 0.0))}" for f in faces[:6])
+    return f"ends on one of faces {faces_label(faces, 12)} in {share(best['yield'])} of parts ({split})"
 
 
 def _subtitle(view: PartView) -> str:
@@ -281,17 +384,24 @@ def _subtitle(view: PartView) -> str:
 
 def _operator_text(view: PartView) -> str:
     lines = [f"Strategy for the operator ({view.best_reason})", "",
-             f"{'step':>4}  {'set tilt to':>11}  {'window (deg)':>17}  part then rests on one of",
-             f"{'0':>4}  {'0° (flat)':>11}  {'':>17}  {faces_label(view.doc['initial'], 12)}"]
+             f"{'step':>4}  {'set tilt to':>11}  {'window (deg)':>17}  {'wobble':<12}  part then rests on one of",
+             f"{'0':>4}  {'0° (flat)':>11}  {'':>17}  {'':<12}  {faces_label(view.doc['initial'], 12)}"]
     for st in view.steps:
         window = f"{deg(st.lo)} – {deg(st.hi)}"
-        lines.append(f"{st.number:>4}  {deg(st.tilt):>10}°  {window:>17}  {faces_label(st.after, 12)}")
+        times = "" if not st.odds else "many times" if st.repetitions is None else _times(st.repetitions)
+        lines.append(f"{st.number:>4}  {deg(st.tilt):>10}°  {window:>17}  {times:<12}  {faces_label(st.after, 12)}")
     if view.best is None:
         lines.append("no strategy found")
+    elif not view.best.get("feasible", True):
+        lines.append("NOT within this feeder's limits (see the flags)")
+    if view.odds:
+        best = view.best
+        lines += [""] + _wrapped(f"{_ends_text(view)}; {_reps(best['repetitions'])} per part "
+                                 f"({best['expected_wobbles']:.3g} expected), {seconds(best['cycle_s'])} per part", "", "  ")
     flags = view.doc.get("flags", [])
     lines += ["", "Flags:" if flags else "Flags: none"]
     for f in flags[:8]:
-        lines += textwrap.wrap(f"{f['code']}: {f['reason']}", 110, initial_indent="  ", subsequent_indent="    ")[:3]
+        lines += _wrapped(f"{f['code']}: {f['reason']}")[:3]
     notes = view.doc.get("notes")
     if notes:
         lines += [""] + textwrap.wrap("Notes: " + str(notes), 110)[:4]

@@ -14,6 +14,18 @@ WIDTH = 648.0
 TITLE_SIZE, LABEL_SIZE, TICK_SIZE, LEGEND_SIZE = 9.0, 7.0, 7.0, 7.0
 
 
+#: Characters the documents' sentences use that the PDF standard fonts lack (cp1252).
+PLAIN = {"→": "->", "←": "<-", "≥": ">=", "≤": "<=", "θ": "theta ", "≈": "~", "−": "-", "∞": "infinity"}
+
+
+def plain(text: str) -> str:
+    """``text`` with the characters of PLAIN spelt in cp1252 (a canvas's and a PDF page's
+    text; other characters degrade as ``pdf.pdf_string`` says)."""
+    for a, b in PLAIN.items():
+        text = text.replace(a, b)
+    return text
+
+
 def wrap(text: str, size: float, width: float, bold: bool = False) -> list:
     """``text`` broken at spaces into lines no wider than ``width`` points (a word longer
     than the width gets a line of its own; it is never cut)."""

@@ -2,7 +2,10 @@
 at most model.SMALL_PART_FACES faces), like the paper's figures 3-4: nodes are faces placed
 by their outward normals as seen from the render's first viewpoint; black nodes recurrent,
 white transient; circles rest stably on the flat table, squares do not; arrows are the
-transitions opened at theta_k, grey lines those of lower angles.  Degrees."""
+transitions opened at theta_k, grey lines those of lower angles.  A dynamic-model plan
+shows each action's own one-wobble graph instead (its graphs are not nested in the tilt):
+arrows are where one wobble may take the part, a tail the faces it may roll away from.
+Degrees."""
 from __future__ import annotations
 
 import numpy as np
@@ -55,13 +58,15 @@ def graphs_figure(view: PartView) -> Canvas | None:
     src, dst, act = view.edges
     for i, (k, numbers) in enumerate(actions):
         x, y, w, h = i * pw + 6, 4, pw - 12, 214
-        top = title(c, x + w / 2, y, w, f"G_{k}: wobble above {deg(view.windows[k, 0])}° (step "
-                    f"{', '.join(map(str, numbers))})", size=7.5)
+        steps = ", ".join(map(str, numbers))
+        head = (f"A{k}: one wobble at {deg(view.windows[k, 0])}-{deg(view.windows[k, 1])}° (step {steps})"
+                if view.dynamic else f"G_{k}: wobble above {deg(view.windows[k, 0])}° (step {steps})")
+        top = title(c, x + w / 2, y, w, head, size=7.5)
         s = min((w - 2 * NODE - 4) / max(hi[0] - lo[0], 1e-9), (h - (top - y) - 2 * NODE - 4) / max(hi[1] - lo[1], 1e-9))
         cx, cy = x + w / 2, top + (y + h - top) / 2
         mid = (lo + hi) / 2
         p = np.c_[cx + (pos[:, 0] - mid[0]) * s, cy - (pos[:, 1] - mid[1]) * s]
-        old = act < k
+        old = (act < k) & (not view.dynamic)
         c.segments([[tuple(p[a]), tuple(p[b])] for a, b in zip(src[old], dst[old])], 0.72, 0.5)
         for a, b in zip(src[act == k], dst[act == k]):
             d = p[b] - p[a]
@@ -69,6 +74,11 @@ def graphs_figure(view: PartView) -> Canvas | None:
             if n > 2 * NODE + 2:
                 u = d / n
                 c.arrow(*(p[a] + u * NODE), *(p[b] - u * (NODE + 0.5)), 0.0, 0.8, head=4.0)
+        if view.dynamic:  # faces a wobble may roll away from: a tail pointing off the graph
+            for f in view.doc["wobbles"][k]["rolls_away"]:
+                d = p[f] - (cx, cy)
+                u = d / max(np.linalg.norm(d), 1e-9)
+                c.arrow(*(p[f] + u * NODE), *(p[f] + u * (NODE + 12)), 0.0, 0.8, head=3.5, dash=(2, 1.5))
         rec = view.recurrent[k]
         for f in range(view.n):
             fill = 0.0 if rec[f] else 1.0
@@ -81,7 +91,11 @@ def graphs_figure(view: PartView) -> Canvas | None:
              (lambda cv, x, y: cv.circle(x + 7, y, 4, fill=1.0, stroke=0.0), "transient face")]
     if not view.stable.all():
         items.append((lambda cv, x, y: cv.rect(x + 3, y - 4, 8, 8, fill=1.0, stroke=0.0), "square: unstable when flat"))
-    items += [(line_swatch(0.0, 0.8), "transition opened at this angle (arrow)"),
-              (line_swatch(0.72, 0.5), "transition of a lower angle")]
+    if view.dynamic:
+        items += [(line_swatch(0.0, 0.8), "where one wobble may take the part (arrow)"),
+                  (line_swatch(0.0, 0.8, dash=(2, 1.5)), "it may roll away from there")]
+    else:
+        items += [(line_swatch(0.0, 0.8), "transition opened at this angle (arrow)"),
+                  (line_swatch(0.72, 0.5), "transition of a lower angle")]
     c.height = legend(c, 226, items, x0=20) + 4
     return c

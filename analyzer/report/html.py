@@ -10,8 +10,11 @@ from pathlib import PurePosixPath
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
 from .. import __version__
+from ..advice import advice_lines
+from ..margins import percent
+from ..text import margin_lines
 from .model import PartView, RunView
-from .numbers import deg
+from .numbers import deg, seconds, share
 
 #: Listing caps for the collapsible tables of huge parts (the JSON has everything).
 MAX_LIST_ROWS = 1000
@@ -19,6 +22,8 @@ MAX_LIST_ROWS = 1000
 ENV = Environment(loader=PackageLoader("analyzer.report", "templates"), autoescape=select_autoescape(["html"]),
                   undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
 ENV.filters["deg"] = deg
+ENV.filters["share"] = share
+ENV.filters["seconds"] = seconds
 ENV.globals["zip"] = zip
 
 #: Index table's number columns: (summary column, header, help text, formatter of a value).
@@ -31,11 +36,22 @@ NUMERIC = (
     ("max_tilt_deg", "max tilt °", "steepest tilt of the recommended strategy (degrees)", deg),
     ("poses", "poses", "distinct resting poses (resting faces up to the part's symmetry)", str),
     ("orientable_poses", "orientable poses", "poses a strategy can force the part into", str),
+    ("yield", "yield", "share of the parts the recommended strategy leaves where it should", share),
+    ("repetitions", "repetitions", "wobbles per part to settle with the feeder's settle probability, all steps",
+     str),
+    ("cycle_s", "cycle s", "seconds per part: the repetitions times the feeder's seconds per wobble",
+     lambda x: f"{x:,.0f}" if x >= 10 else f"{x:.3g}"),
+    ("com_margin_feeder_pct", "COM margin %", "how far the centre of mass may be off, with the feeder's tilt error, "
+     "before the recommended strategy stops working (% of the part's size)", lambda x: f"{x:.3g}"),
     ("sim_success", "simulated", "share of simulated replays that ended as planned", lambda x: f"{100 * x:.0f}%"),
     ("seconds", "seconds", "analysis time", lambda x: f"{x:.2f}"),
 )
+#: Number columns shown only with "more columns" (the index fits a 1400 px screen without them).
+EXTRA = ("n_stable", "n_orientable", "orientable_poses", "seconds")
 #: Columns that mean nothing for a strategy of no wobble (the part needs none).
 NEEDS_A_WOBBLE = ("min_window_deg", "max_tilt_deg")
+#: The distribution after a step lists this many faces (the rest summed).
+DIST_FACES = 3
 
 
 def faces_text(faces, limit: int = 24) -> str:
@@ -78,7 +94,7 @@ def _ends_on(row, entry: dict) -> str:
         return "no strategy"
     poses = entry.get("poses") or []
     if len(poses) == 1:
-        return f"pose {poses[0]} (face{'s' if len(faces) > 1 else ''} {', '.join(faces[:4])}{', …' if len(faces) > 4 else ''})"
+        return f"pose {poses[0]}: face{'s' if len(faces) > 1 else ''} {', '.join(faces[:4])}{', …' if len(faces) > 4 else ''}"
     if len(faces) == 1:
         return f"face {faces[0]}"
     text = "{" + ", ".join(faces[:4]) + (", …}" if len(faces) > 4 else "}")
@@ -108,7 +124,7 @@ def render_index(run: RunView, pdf: str | None, entries: dict | None = None, com
         rows.append({"row": r, "status": _status(r), "ends_on": _ends_on(r, e), "tilts": ", ".join(e.get("tilts") or []),
                      "thumb": thumb, "cells": _cells(r, e)})
     errors = run.totals["error"] > 0  # the error column only when some part failed
-    columns = ([{"key": "thumb", "label": "", "help": "the part at the end of its strategy", "num": False},
+    columns = ([{"key": "thumb", "label": "", "help": "the part at the end of its strategy", "num": False, "extra": False},
                 {"key": "part", "label": "part", "help": "part id", "num": False},
                 {"key": "status", "label": "status", "help": "clean, flagged (fails a check) or error", "num": False},
                 {"key": "flags", "label": "flags", "help": "checks the part fails", "num": False},
@@ -116,14 +132,15 @@ def render_index(run: RunView, pdf: str | None, entries: dict | None = None, com
                  "num": False},
                 {"key": "tilts", "label": "tilts to set °", "help": "the recommended strategy's tilts, in order",
                  "num": False}]
-               + [{"key": k, "label": lab, "help": h, "num": True} for k, lab, h, _ in NUMERIC])
+               + [{"key": k, "label": lab, "help": h, "num": True, "extra": k in EXTRA} for k, lab, h, _ in NUMERIC])
     if errors:
         columns.append({"key": "error", "label": "error", "help": "why the analysis failed", "num": False})
-    from .catalog_chart import catalog_chart
-    chart = catalog_chart(run)
+    columns = [{"extra": False, **c} for c in columns]
+    from .catalog_chart import catalog_chart, cycle_chart
+    chart, cycles = catalog_chart(run), cycle_chart(run)
     return ENV.get_template("index.html").render(
         version=__version__, run=_RunAttrs(run.run), rows=rows, totals=run.totals, flag_counts=run.flag_counts,
-        columns=columns, pdf=pdf, errors=errors, chart=chart, diff=_diff(run, compare))
+        columns=columns, pdf=pdf, errors=errors, chart=chart, cycles=cycles, diff=_diff(run, compare))
 
 
 def _diff(run: RunView, compare: dict | None) -> dict | None:
@@ -148,8 +165,77 @@ def _poses(view: PartView) -> list:
     forced = {o["pose"]: o for o in view.doc.get("orientable_poses", [])}
     ends = set((view.best or {}).get("poses") or [])
     return [{"id": p["id"], "faces": faces_text(p["faces"], 8), "area": p["area"], "forced": p["id"] in forced,
+             "drop": p.get("drop_probability"),
              "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends}
             for p in view.doc.get("poses", [])]
+
+
+def dist_text(dist, limit: int = DIST_FACES) -> str:
+    """'face 0 99.93 %, face 2 0.05 %, 24 other faces 0.02 %' of a distribution
+    [[face, p], ...] (the most likely ``limit`` faces, the rest summed)."""
+    ranked = sorted((p, f) for f, p in dist or () if p > 0)[::-1]
+    out = [f"face {f} {share(p)}" for p, f in ranked[:limit]]
+    rest = ranked[limit:]
+    if rest:
+        out.append(f"{len(rest)} other face{'s' if len(rest) > 1 else ''} {share(sum(p for p, _ in rest))}")
+    return ", ".join(out)
+
+
+def _feeder_text(doc: dict) -> str:
+    """'tilt accuracy 0.5°, maximum tilt 75°, at most 3 wobbles' of a document's feeder."""
+    f = doc.get("feeder") or {}
+    move = "tilts" if doc.get("planar") else "wobbles"
+    return (f"tilt accuracy {f.get('tilt_accuracy_deg', '?'):g}°, maximum tilt {f.get('max_tilt_deg', '?'):g}°, "
+            f"at most {f.get('max_wobbles', '?')} {move}")
+
+
+def _times(n) -> str:
+    return "uncountably many times" if n is None else "once" if n == 1 else f"{n} times"
+
+
+def _strategy_row(o: dict) -> dict:
+    """What the page's strategy tables show of a document's strategy entry."""
+    m = o.get("com_margin") or {}
+    rel = m.get("relative_with_tilt_error", m.get("relative"))
+    return {**o, "tilts": _tilts(o), "windows": _windows(o),
+            "reps": "" if o.get("yield") is None else ("—" if o["repetitions"] is None else str(o["repetitions"])),
+            "cycle": "" if o.get("cycle_s") is None else seconds(o["cycle_s"]),
+            "yield_text": "" if o.get("yield") is None else share(o["yield"]),
+            "margin": "" if rel is None else percent(rel, 3),
+            "feeder": "yes" if o.get("feasible", True) else "no"}
+
+
+def _dynamic_actions(view: PartView) -> list:
+    """The dynamic model's actions for the page's listing: window, tilt, one-wobble moves."""
+    out = []
+    for a, w in zip(view.doc["actions"], view.doc["wobbles"]):
+        moves = [(f, o) for f, o in w["transitions"] if f != o]
+        out.append({"action": a["index"], "lo": a["window_deg"][0], "hi": a["window_deg"][1], "tilt": a["tilt_deg"],
+                    "moves": _pairs(moves, 16), "rolls_away": faces_text(w["rolls_away"], 12) if w["rolls_away"] else "",
+                    "hazards": ", ".join(deg(h) for h in sorted(set(w["hazards_deg"]))[:12])})
+    return out
+
+
+def _odds(view: PartView) -> dict | None:
+    """The recommended strategy's probabilities (probability.py) as the page says them."""
+    best = view.best
+    if not view.odds:
+        return None
+    faces, poses = best["faces"], best.get("poses") or []
+    where = (f"in pose {poses[0]} ({'face' if len(faces) == 1 else 'faces'} {', '.join(map(str, faces[:8]))}"
+             f"{', …' if len(faces) > 8 else ''})" if len(poses) == 1 and view.doc.get("poses")
+             else f"on face {faces[0]}" if len(faces) == 1 else f"on one of faces {faces_text(faces, 8)}")
+    final = best["steps"][-1]["distribution"] if best.get("steps") else view.doc.get("start_distribution")
+    inside = [(f, p) for f, p in final or () if f in set(faces)]
+    return {"ends_on": f"{share(best['yield'])} of the parts end {where}",
+            "split": dist_text(inside, 4) if len(faces) > 1 else "",
+            "arriving": dist_text(view.doc.get("start_distribution")),
+            "yield": share(best["yield"]), "repetitions": best["repetitions"],
+            "per_part": ("uncountably many wobbles" if best["repetitions"] is None else
+                         f"{best['repetitions']} wobble" + ("" if best["repetitions"] == 1 else "s")),
+            "expected": best["expected_wobbles"], "cycle": seconds(best["cycle_s"]),
+            "wobble_s": f"{view.doc['feeder'].get('wobble_s', 0):g}", "q": view.doc["feeder"].get("settle_probability"),
+            "drop_model": view.doc.get("drop_model"), "check": view.doc.get("kernel_check") or {}}
 
 
 class _RunAttrs(dict):
@@ -171,21 +257,32 @@ def render_part(view: PartView, images: dict, figures: dict | None = None) -> st
                figures=figures or {}, simulation=doc.get("simulation"))
     if view.ok:
         faces = view.faces
+        best = view.best or {}
         ctx.update(
+            odds=_odds(view), advice=advice_lines(doc) if "advice" in doc else [],
+            margin=margin_lines(doc, best) if view.margin is not None and not doc.get("planar") else [],
+            planar_margin=view.margin if doc.get("planar") else None,
+            feasible=best.get("feasible", True), tolerance=doc.get("com_tolerance"),
+            feasible_outcomes=[{**_strategy_row(o), "faces": faces_text(o["faces"])}
+                               for o in doc.get("feasible_outcomes", [])],
+            same_outcomes=([o["faces"] for o in doc.get("feasible_outcomes", [])] == [o["faces"] for o in doc["outcomes"]]),
+            feeder_text=_feeder_text(doc),
+            dynamic=view.dynamic, dynamic_actions=_dynamic_actions(view) if view.dynamic else [],
             poses=_poses(view),
             n_faces=view.n, n_resting=int(view.stable.sum()), m=view.m,
             com="(" + ", ".join(f"{c:.4g}" for c in doc["com"]) + ")",
             best=view.best, best_reason=view.best_reason, final=faces_text(view.final),
             initial=faces_text(doc["initial"]),
-            steps=[{**vars(s), "after_text": faces_text(s.after)} for s in view.steps],
+            steps=[{**vars(s), "after_text": faces_text(s.after), "times": _times(s.repetitions),
+                    "dist_text": dist_text(s.distribution)} for s in view.steps],
             target=({"faces_text": faces_text(doc["target"]["faces"]), "reachable": doc["target"]["reachable"]}
                     if doc.get("target") else None),
             window0=view.windows[0], opened0=_pairs([(a, b) for a, b, k in zip(*[e.tolist() for e in view.edges]) if k == 0]),
             levels=view.levels, levels_cut=view.m > MAX_LIST_ROWS,
             levels_shown=[{"action": lv.action, "angle": lv.angle, "lo": lv.lo, "hi": lv.hi, "width": lv.width,
                            "opened_text": _pairs(lv.opened)} for lv in view.levels[:MAX_LIST_ROWS]],
-            orientable=[{**o, "tilts": _tilts(o), "windows": _windows(o)} for o in doc["orientable_faces"]],
-            outcomes=[{**o, "faces": faces_text(o["faces"]), "tilts": _tilts(o)} for o in doc["outcomes"]],
+            orientable=[_strategy_row(o) for o in doc["orientable_faces"]],
+            outcomes=[{**_strategy_row(o), "faces": faces_text(o["faces"])} for o in doc["outcomes"]],
             faces=[{**f, "normal": "(" + ", ".join(f"{c:.3f}" for c in f["normal"]) + ")"} for f in faces[:MAX_LIST_ROWS]],
             faces_cut=view.n > MAX_LIST_ROWS,
         )

@@ -99,8 +99,11 @@ def load_run(out_dir) -> RunView:
 @dataclass(frozen=True)
 class Step:
     """One wobble of the chosen strategy and the faces the part may rest on after it;
-    ``repetitions`` (how many times to wobble, probability.py) and ``distribution``
-    ([[face, p], ...] after the step) where the document has them, else None."""
+    ``repetitions`` (how many times to wobble, None: more than can be counted),
+    ``expected_wobbles`` and ``distribution`` ([[face, p], ...] after the step) where the
+    document has probabilities (``odds``; probability.py), ``robust`` the tilts that work
+    for every centre of mass within the COM tolerance ([lo, hi], None if none do) where it
+    has COM margins (``has_robust``; margins.py)."""
 
     number: int
     action: int
@@ -110,6 +113,10 @@ class Step:
     after: tuple
     repetitions: int | None = None
     distribution: tuple | None = None
+    expected_wobbles: float | None = None
+    odds: bool = False
+    robust: tuple | None = None
+    has_robust: bool = False
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,7 @@ class Level:
     lo: float
     hi: float
     opened: tuple  # (from, to) face pairs whose transition first appears in G_k
+    hazards: tuple = ()  # the dynamic model: tilts inside the window where its graph changes
 
     @property
     def width(self) -> float:
@@ -161,6 +169,21 @@ class PartView:
     @property
     def small(self) -> bool:
         return 0 < self.n <= SMALL_PART_FACES
+
+    @property
+    def dynamic(self) -> bool:
+        """The dynamic model's plan: its actions have their own (not nested) graphs."""
+        return "wobbles" in self.doc
+
+    @property
+    def margin(self) -> dict | None:
+        """The recommended strategy's COM margin (margins.py), if the document has one."""
+        return (self.best or {}).get("com_margin")
+
+    @property
+    def odds(self) -> bool:
+        """Does the recommended strategy come with its probabilities (probability.py)?"""
+        return self.best is not None and self.best.get("yield") is not None
 
 
 def adjacency(n: int, src: np.ndarray, dst: np.ndarray, action: np.ndarray) -> list:
@@ -204,13 +227,26 @@ def dynamic_wobble(action: dict, recurrent: np.ndarray, resting: np.ndarray, bel
     return tuple(sorted(f for f in seen if recurrent[f]))
 
 
-def class_order(class_id: np.ndarray) -> np.ndarray:
+def class_order(class_id: np.ndarray, first=()) -> np.ndarray:
     """Face ids sorted so that the classes of the coarsest graphs are contiguous, then
-    those of finer ones within them (transient faces after the recurrent ones)."""
+    those of finer ones within them (transient faces after the recurrent ones).  The
+    quasi-static classes are nested, so every class is contiguous; the dynamic model's
+    are not, so the actions ``first`` (its strategy's) are sorted on first, keeping the
+    classes the strategy passes through contiguous."""
     n = class_id.shape[1]
     keys = np.where(class_id < 0, n, class_id)
-    # lexsort's primary key is the last row: G_m, then G_{m-1}, ... then the face id.
-    return np.lexsort(np.vstack([np.arange(n)[None, :], keys]))
+    first = list(dict.fromkeys(first))
+    # lexsort's primary key is the last row: the ``first`` actions (the earliest last),
+    # then G_m, G_{m-1}, ... then the face id.
+    return np.lexsort(np.vstack([np.arange(n)[None, :], keys, keys[first[::-1]]]))
+
+
+def _dynamic_edges(doc: dict) -> tuple:
+    """The dynamic model's one-wobble transitions as (from, to, action) arrays: per action
+    its own moves (wobbles[k].transitions without the stays), not nested in the tilt."""
+    moves = [(f, o, w["index"]) for w in doc["wobbles"] for f, o in w["transitions"] if f != o]
+    src, dst, act = (np.array([m[i] for m in moves], dtype=np.int64) for i in range(3))
+    return src, dst, act
 
 
 def part_view(doc: dict, row: Row) -> PartView:
@@ -226,22 +262,32 @@ def part_view(doc: dict, row: Row) -> PartView:
     actions = doc["actions"]
     windows = np.array([a["window_deg"] for a in actions], dtype=float)
     m = len(actions) - 1
-    tr = transition_records(doc)
-    src = np.array([t["from"] for t in tr], dtype=np.int64)
-    dst = np.array([t["to"] for t in tr], dtype=np.int64)
-    act = np.array([t["action"] for t in tr], dtype=np.int64)
-    opened = [[] for _ in range(m + 1)]
+    dynamic = "wobbles" in doc
+    if dynamic:  # its own actions: a stem where its one-wobble graph changes
+        src, dst, act = _dynamic_edges(doc)
+        hazards = [tuple(w["hazards_deg"]) for w in doc["wobbles"]]
+    else:
+        tr = transition_records(doc)
+        src = np.array([t["from"] for t in tr], dtype=np.int64)
+        dst = np.array([t["to"] for t in tr], dtype=np.int64)
+        act = np.array([t["action"] for t in tr], dtype=np.int64)
+        hazards = [()] * (m + 1)
+    pairs = [[] for _ in range(m + 1)]
     for a, b, k in zip(src.tolist(), dst.tolist(), act.tolist()):
-        opened[k].append((a, b))
+        pairs[k].append((a, b))
+    if dynamic:  # what an action's graph has that the one below lacks
+        opened = [pairs[0]] + [sorted(set(pairs[k]) - set(pairs[k - 1])) for k in range(1, m + 1)]
+    else:
+        opened = pairs
     levels = tuple(Level(action=k, angle=actions[k]["angle_deg"], lo=windows[k, 0], hi=windows[k, 1],
-                         opened=tuple(opened[k])) for k in range(1, m + 1))
+                         opened=tuple(opened[k]), hazards=hazards[k]) for k in range(1, m + 1))
     class_id = np.full((m + 1, n), -1, dtype=np.int64)
     for k, classes in enumerate(level_classes(doc)):
         for c in classes:
             class_id[k, c] = min(c)
     recurrent = class_id >= 0
 
-    best = doc.get("recommended")
+    best = doc.get("recommended")  # chosen in analyzer/recommend.py only
     reason = best["reason"] if best is not None else "no strategy"
     steps, final = (), ()
     if best is not None:
@@ -249,18 +295,23 @@ def part_view(doc: dict, row: Row) -> PartView:
         belief = tuple(doc["initial"])
         out = []
         odds = best.get("steps") or [None] * len(best["strategy"])
+        robust = best.get("robust_window_deg")
         for i, (k, st) in enumerate(zip(best["strategy"], odds)):
-            if "wobbles" in doc:  # the dynamic model: each action has its own graph
+            if dynamic:  # each action has its own graph
                 belief = dynamic_wobble(doc["wobbles"][k], recurrent[k], stable, belief)
             else:
                 belief = wobble(adj, recurrent, stable, belief, k)
             out.append(Step(number=i + 1, action=k, tilt=best["tilts_deg"][i], lo=best["windows_deg"][i][0],
                             hi=best["windows_deg"][i][1], after=belief,
                             repetitions=None if st is None else st["repetitions"],
-                            distribution=None if st is None else tuple(tuple(x) for x in st["distribution"])))
+                            distribution=None if st is None else tuple(tuple(x) for x in st["distribution"]),
+                            expected_wobbles=None if st is None else st["expected_wobbles"], odds=st is not None,
+                            robust=None if robust is None or robust[i] is None else tuple(robust[i]),
+                            has_robust=robust is not None))
         steps, final = tuple(out), tuple(best["faces"])
+    used = [k for k in (best or {}).get("strategy", [])] if dynamic else []
     return PartView(doc=doc, row=row, faces=faces, stable=stable, levels=levels, windows=windows,
-                    recurrent=recurrent, class_id=class_id, order=class_order(class_id), best=best,
+                    recurrent=recurrent, class_id=class_id, order=class_order(class_id, used), best=best,
                     best_reason=reason, steps=steps, final=final, edges=(src, dst, act))
 
 

@@ -24,3 +24,21 @@ def faces(ids, limit: int = 8) -> str:
     ids = list(ids)
     more = f", …}} ({len(ids)} faces)" if len(ids) > limit else "}"
     return "{" + ", ".join(map(str, ids[:limit])) + more
+
+
+def share(p: float | None, dash: str = "—") -> str:
+    """A probability as a percentage with four significant digits ('99.93 %', '0.003107 %'),
+    '< 0.0001 %' below that, ``dash`` for None."""
+    if p is None:
+        return dash
+    value = 100 * p
+    if value == 0 or value >= 1e-4:
+        return f"{value:.4g} %"
+    return "< 0.0001 %"
+
+
+def seconds(s: float | None, dash: str = "—") -> str:
+    """A duration in seconds: '38 s', '0.5 s', '1,234 s'."""
+    if s is None:
+        return dash
+    return f"{s:,.0f} s" if s >= 10 else f"{s:.3g} s"

@@ -4,19 +4,116 @@ spectrum (left and right), and the strategy as the edges the part may rest on af
 each tilt.
 
 Black and white like every report figure (grey levels, hatching, markers); degrees,
-signed: negative = a tilt to the left.  Edge ids are the document's.
+signed: negative = a tilt to the left.  Edge ids are the document's.  (A 3-D part's
+figures are vector drawings, canvas.py; these are the report's only matplotlib ones.)
 """
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
+from matplotlib.collections import PathCollection
+from matplotlib.font_manager import FontProperties
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrowPatch, Patch, PathPatch, Polygon, Rectangle
 from matplotlib.path import Path
+from matplotlib.textpath import TextPath
+from matplotlib.transforms import Affine2D
 
-from .figures import FINAL, RESTING, SMALL_FONT, STEP_HATCHES, UNSTABLE, axis_labels, tick_labels, title
 from .model import PartView
+
+#: Grey levels (0 black, 1 white) of the edges, as in the 3-D figures' legend (draw.py).
+FINAL, RESTING, UNSTABLE = "0.15", "0.72", "1.0"
+STEP_HATCHES = ("////", "\\\\\\\\", "xxxx", "....", "++++", "oo")
+SMALL_FONT = 7
+
+# -- matplotlib helpers: text as glyph outlines, axes reused from part to part ----------
+
+def wipe(ax) -> None:
+    """Remove what a drawer added, keeping the axes, its ticks and settings for reuse
+    (much cheaper than ``ax.cla()`` or new axes)."""
+    for group in (ax.collections, ax.patches, ax.lines, ax.texts, ax.images):
+        for artist in list(group):
+            artist.remove()
+
+
+def title(ax, text: str, size: float = 8) -> None:
+    """The axes title, as an outline (see ``draw_labels``) 4 points above the axes."""
+    draw_labels(ax, [(0.5, 1.0)], [text], size, va="bottom", shift_pt=(0, 4), where=ax.transAxes)
+
+
+def axis_labels(ax, xlabel: str, ylabel: str, below_pt: float, left_pt: float, size: float = 10) -> None:
+    """Axis labels as outlines at fixed offsets (points) from the axes: matplotlib's own
+    measure every tick label to place themselves, on every draw."""
+    draw_labels(ax, [(0.5, 0.0)], [xlabel], size, va="top", shift_pt=(0, -below_pt), where=ax.transAxes)
+    draw_labels(ax, [(0.0, 0.5)], [ylabel], size, ha="right", rotation=90, shift_pt=(-left_pt, 0), where=ax.transAxes)
+
+
+def _label_path(text: str, size: float, bold: bool, ha: str, va: str, rotation: float = 0.0):
+    """The outline of ``text`` in points, turned by ``rotation`` degrees, its box aligned
+    on (0, 0) as ``ha`` (left|center|right) and ``va`` (top|center|bottom) say."""
+    path = TextPath((0, 0), text, size=size, prop=FontProperties(weight="bold" if bold else "normal"))
+    path = path.transformed(Affine2D().rotate_deg(rotation))
+    (x0, y0), (x1, y1) = path.vertices.min(axis=0), path.vertices.max(axis=0)
+    dx = {"left": -x0, "center": -(x0 + x1) / 2, "right": -x1}[ha]
+    dy = {"top": -y1, "center": -(y0 + y1) / 2, "bottom": -y0}[va]
+    return path.transformed(Affine2D().translate(dx, dy))
+
+
+# Laying out glyphs costs about as much as drawing them; labels recur from part to part.
+# Short ones (face ids, ticks) are many; long ones (axis labels, titles) few but big.
+_short_label, _long_label = lru_cache(maxsize=4096)(_label_path), lru_cache(maxsize=64)(_label_path)
+
+
+def _box(path, pad: float):
+    """The rectangle around a path, ``pad`` points wider on every side."""
+    (x0, y0), (x1, y1) = path.vertices.min(axis=0) - pad, path.vertices.max(axis=0) + pad
+    return Path([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)], closed=True)
+
+
+def draw_labels(ax, xy, texts, size: float, colors="0", bold=None, ha: str = "center", va: str = "center",
+                rotation: float = 0.0, shift_pt=(0.0, 0.0), where=None, background=None, zorder: float = 4) -> None:
+    """Short labels (face ids, tick labels, angles) at the points ``xy`` (data
+    coordinates, or those of the transform ``where``), shifted by ``shift_pt`` points,
+    drawn as one collection of glyph outlines (on boxes of the grey ``background`` if
+    given): a hundred labels cost one draw call instead of a hundred Text layouts, which
+    were most of the figures' drawing time."""
+    if not len(texts):
+        return
+    bold = bold or [False] * len(texts)
+    paths = [(_short_label if len(t) <= 16 else _long_label)(t, size, b, ha, va, rotation)
+             for t, b in zip(texts, bold)]
+    common = dict(offsets=np.asarray(xy, dtype=float), offset_transform=where or ax.transData,
+                  transform=Affine2D().translate(*shift_pt).scale(ax.figure.dpi / 72), clip_on=where is None)
+    if background is not None:
+        ax.add_collection(PathCollection([_box(p, 0.25 * size) for p in paths], facecolors=background, alpha=0.85,
+                                         edgecolors="none", zorder=zorder - 0.01, **common))
+    ax.add_collection(PathCollection(paths, facecolors=colors, edgecolors="none", zorder=zorder, **common))
+
+
+def tick_labels(ax, axis: str, ticks, lines, size: float = 6) -> None:
+    """Ticks at ``ticks`` with labels of one or more ``lines`` each, drawn by
+    ``draw_labels`` (matplotlib's tick labels are a Text each, measured on every draw)."""
+    ticks = list(ticks)
+    if axis == "x":
+        ax.set_xticks(ticks, [""] * len(ticks))
+        for i, line in enumerate(zip(*lines)):
+            draw_labels(ax, [(t, 0) for t in ticks], line, size, ha="center", va="top",
+                        shift_pt=(0, -5 - 1.25 * size * i), where=ax.get_xaxis_transform())
+    else:
+        ax.set_yticks(ticks, [""] * len(ticks))
+        draw_labels(ax, [(0, t) for t in ticks], [ln[0] for ln in lines], size, ha="right", va="center",
+                    shift_pt=(-5, 0), where=ax.get_yaxis_transform())
+
+
+def setup_picture(ax) -> None:
+    """Axes for a render or a graph: equal scale, no axis (the pictures have no units)."""
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+
+
+# -- the figures --------------------------------------------------------------------------
 
 #: At most this many edges get a small picture of the part resting on them.
 MAX_POSES = 24

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import figures as fg
 from . import planar_figures as pf
 from .model import PartView
 from .sheets import LEGEND, atomic_png, new_figure
@@ -18,7 +17,7 @@ class PlanarSheets:
     def __init__(self):
         self.views = new_figure((WIDTH, 3.0))
         self.views_ax = self.views.add_subplot()
-        fg.setup_picture(self.views_ax)
+        pf.setup_picture(self.views_ax)
         self.spectrum = new_figure((WIDTH, 3.4))
         self.spectrum_ax = self.spectrum.add_subplot()
         self.spectrum.subplots_adjust(left=0.07, right=0.99, top=0.92, bottom=0.3)
@@ -46,7 +45,7 @@ class PlanarSheets:
 
     @staticmethod
     def _save(fig, ax, draw, handles, path: Path, ncol: int) -> str:
-        fg.wipe(ax)
+        pf.wipe(ax)
         draw(ax)
         legend = fig.legend(handles=handles, loc="lower center", ncol=ncol, **LEGEND)
         try:

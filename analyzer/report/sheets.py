@@ -16,22 +16,25 @@ from PIL import Image
 from ..fileio import atomic_file
 from .class_plot import class_figure
 from .graph_plot import graphs_figure
+from .margin_plot import margin_figure
 from .model import PartView
+from .probability_plot import probability_figure
 from .spectrum_plot import spectrum_figure
-from .views import thumbnail, views_figure
+from .views import poses_figure, thumbnail, views_figure
 
 DPI = 110
 LEGEND = dict(fontsize=6.5, frameon=False)
 #: What the figures of a part page show, in page order (graphs only for small parts).
-KINDS = ("views", "spectrum", "classes", "graphs", "thumb")
+KINDS = ("poses", "views", "margin", "spectrum", "odds", "classes", "graphs", "thumb")
 
 _planar = []  # this process's planar figures, built on first use (matplotlib)
 
 
 def part_figures(view: PartView) -> dict:
     """{kind: Canvas} of a 3-D part (KINDS; no "graphs" for a big part or no strategy)."""
-    figs = {"views": views_figure(view), "spectrum": spectrum_figure(view), "classes": class_figure(view),
-            "graphs": graphs_figure(view), "thumb": thumbnail(view)}
+    figs = {"poses": poses_figure(view), "views": views_figure(view), "margin": margin_figure(view), "spectrum": spectrum_figure(view),
+            "odds": probability_figure(view),
+            "classes": class_figure(view), "graphs": graphs_figure(view), "thumb": thumbnail(view)}
     return {k: v for k, v in figs.items() if v is not None}
 
 

@@ -7,9 +7,16 @@ feeder's limits, and an inset zooming on each chosen tilt.
   (bars of the number of angles per degree), since 300 stems are a barcode.
 * A step's window is hatched, drawn at least ``MIN_WINDOW_PT`` wide; one drawn wider than
   it is has its true width written beside it.  The feeder's maximum tilt is a dashed line
-  with the tilts beyond it shaded; its tilt accuracy a bar around each tilt to set.
+  with the tilts beyond it shaded; its tilt accuracy a bar around each tilt to set, as wide
+  as the accuracy (the tilt error is half of it either way, as in margins.py).
 * Below the axis, one inset per step (at most ``MAX_INSETS``) at a scale where the window,
   the tilt and the accuracy bar are all visible, with the window's bounds written.
+* Where the document has COM margins (margins.py), each step's robust window (the tilts
+  that work for every centre of mass within the COM tolerance) is a thick bar at the foot
+  of its window and of its inset, a cross at the tilt where no tilt does.
+* The dynamic model's plan shows its own actions: a stem where its one-wobble graph
+  changes (as high as the transitions that appear there), and in the insets its hazards
+  (tilts inside a window where the graph changes without changing the action's effect).
 
 No text is drawn over another (canvas.text_if_free); degrees throughout.
 """
@@ -29,7 +36,8 @@ MIN_WINDOW_PT = 4.0
 MAX_INSETS = 4
 X0, X1 = 46.0, WIDTH - 12.0
 PLOT_TOP, PLOT_H = 46.0, 104.0
-INSET_TOP, INSET_H = 206.0, 46.0
+INSET_TITLE, INSET_H = 184.0, 46.0
+ROBUST_H = 3.5
 HATCH_DIRECTIONS = (1, -1)
 
 
@@ -40,13 +48,16 @@ def feeder(view: PartView) -> dict:
 
 def spectrum_figure(view: PartView) -> Canvas:
     insets = list(view.steps[:MAX_INSETS])
-    height = (INSET_TOP + INSET_H + 50 if insets else PLOT_TOP + PLOT_H + 44) + 18
-    c = Canvas(WIDTH, height + 30)  # trimmed to the legend's bottom at the end
+    c = Canvas(WIDTH, 400)  # trimmed to the legend's bottom at the end
     angles = np.array([lv.angle for lv in view.levels], dtype=float)
     counts = np.array([len(lv.opened) for lv in view.levels], dtype=float)
     crowded = len(angles) > SPARSE
-    what = (f"{len(angles)} distinct transition angles: density of angles per degree" if crowded
-            else f"{len(angles)} distinct transition angles (stem height: transitions each opens)")
+    if view.dynamic:
+        what = (f"the dynamic model's {len(angles)} action boundaries" + (": density per degree" if crowded else
+                " (stem height: one-wobble transitions that appear there)"))
+    else:
+        what = (f"{len(angles)} distinct transition angles: density of angles per degree" if crowded
+                else f"{len(angles)} distinct transition angles (stem height: transitions each opens)")
     title(c, WIDTH / 2, 3, WIDTH - 20, f"Angle spectrum: {what}; the strategy's windows and tilts")
     fd = feeder(view)
     sx = (X1 - X0) / 90.0
@@ -71,16 +82,15 @@ def spectrum_figure(view: PartView) -> Canvas:
         c.segments([[(px(a), bottom), (px(a), bottom - n * yscale)] for a, n in zip(angles, counts)], 0.0, 0.9)
         for a, n in zip(angles, counts):
             c.circle(px(a), bottom - n * yscale, 1.6, fill=0.0)
-        ylabel, yticks = "transitions opened", _ticks(int(top))
+        ylabel, yticks = "transitions " + ("added" if view.dynamic else "opened"), _ticks(int(top))
     # The steps' windows, at least MIN_WINDOW_PT wide, their true widths written when widened.
     for i, st in enumerate(view.steps):
-        x0, x1 = px(st.lo), px(st.hi)
-        if x1 - x0 < MIN_WINDOW_PT:
-            mid = (x0 + x1) / 2
-            x0, x1 = mid - MIN_WINDOW_PT / 2, mid + MIN_WINDOW_PT / 2
+        x0, x1 = _widened(px(st.lo), px(st.hi))
         c.rect(x0, PLOT_TOP, x1 - x0, PLOT_H, fill=1.0 if crowded else None, stroke=0.3, lw=0.6)
         c.hatch(x0, PLOT_TOP, x1 - x0, PLOT_H, spacing=2.5, grey=0.35, lw=0.5,
                 direction=HATCH_DIRECTIONS[i % 2])
+    for st in view.steps:  # over the hatching: the tilts that survive the COM tolerance
+        _robust(c, st, px, bottom - ROBUST_H - 1.5)
     # The frame and axes.
     c.rect(X0, PLOT_TOP, X1 - X0, PLOT_H, stroke=0.0, lw=0.6)
     x_axis(c, X0, X1, bottom, 0.0, 90.0, range(0, 91, 10), size=TICK_SIZE)
@@ -99,7 +109,7 @@ def spectrum_figure(view: PartView) -> Canvas:
         acc = fd["accuracy"]
         if acc > 0:
             y = PLOT_TOP + 6
-            a0, a1 = px(max(0.0, st.tilt - acc)), px(min(90.0, st.tilt + acc))
+            a0, a1 = px(max(0.0, st.tilt - acc / 2)), px(min(90.0, st.tilt + acc / 2))
             c.segments([[(a0, y), (a1, y)], [(a0, y - 3), (a0, y + 3)], [(a1, y - 3), (a1, y + 3)]], 0.0, 1.1)
         text = f"{st.number}: {deg(st.tilt)}°"
         for dy in (-12, -22, -32):
@@ -127,16 +137,56 @@ def spectrum_figure(view: PartView) -> Canvas:
         for i in order:
             y = bottom - counts[i] * yscale - 3
             c.text_if_free(px(angles[i]), y, f"{deg(angles[i])}°", 6.0, "start", "middle", rotate=90, role="stem")
-    for i, st in enumerate(insets):
+    low = bottom + 30
+    if insets:
         w = (X1 - X0 - 12 * (len(insets) - 1)) / len(insets)
-        _inset(c, view, st, (X0 + i * (w + 12), INSET_TOP, w, INSET_H), fd, HATCH_DIRECTIONS[i % 2])
-    c.height = 4 + legend(c, height - 18, [(line_swatch(0.0, 0.9, marker="circle"), "transition angle" if not crowded
-                             else "transition angles per degree"),
-                            (line_swatch(0.0, 0.9, marker="down"), "n: tilt to set for step n"),
-                            (swatch(1.0, 0.3, hatch=True), "window of a step (tilts that work)"),
-                            (line_swatch(0.0, 1.1), "tilt accuracy of the feeder (+/-)"),
-                            (line_swatch(0.0, 0.9, dash=(3, 2)), "feeder's maximum tilt")], x0=40)
+        heads = [_inset_title(c, view, st, X0 + i * (w + 12), w) for i, st in enumerate(insets)]
+        top = max(heads) + 9  # room for the tilt's marker
+        for i, st in enumerate(insets):
+            _inset(c, view, st, (X0 + i * (w + 12), top, w, INSET_H), fd, HATCH_DIRECTIONS[i % 2])
+        low = top + INSET_H + 16
+    items = [(line_swatch(0.0, 0.9, marker="circle"), "transition angles per degree" if crowded else
+              "action boundary" if view.dynamic else "transition angle"),
+             (line_swatch(0.0, 0.9, marker="down"), "n: tilt to set for step n"),
+             (swatch(1.0, 0.3, hatch=True), "window of a step (tilts that work)"),
+             (line_swatch(0.0, 1.1), "the feeder's tilt accuracy (its width)"),
+             (line_swatch(0.0, 0.9, dash=(3, 2)), "feeder's maximum tilt")]
+    if any(st.has_robust for st in view.steps):
+        tol = (view.doc.get("com_tolerance") or {}).get("setting", "")
+        items.append((swatch(0.0, None), f"tilts that work for any centre of mass within {tol}"))
+    if any(_hazards(view, st) for st in insets):
+        items.append((line_swatch(0.0, 0.7, dash=(1, 1.5)), "hazard: the one-wobble graph changes there"))
+    c.height = 4 + legend(c, low, items, x0=40)
     return c
+
+
+def _widened(x0: float, x1: float) -> tuple:
+    """A window's drawn extent: at least MIN_WINDOW_PT wide, about its middle."""
+    if x1 - x0 < MIN_WINDOW_PT:
+        mid = (x0 + x1) / 2
+        return mid - MIN_WINDOW_PT / 2, mid + MIN_WINDOW_PT / 2
+    return x0, x1
+
+
+def _robust(c: Canvas, st, px, y: float) -> None:
+    """Step ``st``'s robust window as a black bar at height ``y`` (a cross at its tilt when
+    no tilt works for every centre of mass within the tolerance; nothing without margins)."""
+    if not st.has_robust:
+        return
+    if st.robust is None:
+        x = px(st.tilt)
+        c.segments([[(x - 3, y - 2), (x + 3, y + ROBUST_H + 2)], [(x - 3, y + ROBUST_H + 2), (x + 3, y - 2)]],
+                   0.0, 1.2)
+        return
+    x0, x1 = _widened(px(st.robust[0]), px(st.robust[1]))
+    c.rect(x0, y, max(x1 - x0, 1.0), ROBUST_H, fill=0.0)
+
+
+def _hazards(view: PartView, st) -> list:
+    """The dynamic model's hazards inside step ``st``'s window (degrees, distinct)."""
+    if st.action == 0 or not view.dynamic:
+        return []
+    return sorted(set(view.levels[st.action - 1].hazards))
 
 
 def _ticks(top: int) -> list:
@@ -144,16 +194,25 @@ def _ticks(top: int) -> list:
     return list(range(0, top + 1, step))
 
 
+def _inset_title(c: Canvas, view: PartView, st, x: float, w: float) -> float:
+    """The inset's title (the tilt, the window and, with margins, the robust window) from
+    INSET_TITLE down, wrapped to ``w``; returns the y below it."""
+    head = f"step {st.number}: set {deg(st.tilt)}°, window {deg(st.lo)}-{deg(st.hi)}° ({deg(st.hi - st.lo)}° wide)"
+    if st.has_robust:
+        tol = (view.doc.get("com_tolerance") or {}).get("setting", "")
+        head += (f"; for any COM within {tol}: " + ("no tilt works" if st.robust is None else
+                                                     f"{deg(st.robust[0])}-{deg(st.robust[1])}°"))
+    return title(c, x + w / 2, INSET_TITLE, w, head, size=7.0, bold=False, role="inset")
+
+
 def _inset(c: Canvas, view: PartView, st, box: tuple, fd: dict, direction: int) -> None:
     """Step ``st`` at a scale where its window, its tilt and the accuracy bar all show."""
     x, y, w, h = box
     acc = fd["accuracy"]
-    half = max(abs(st.tilt - st.lo), abs(st.hi - st.tilt), 1.2 * acc, 0.01) * 1.3
+    half = max(abs(st.tilt - st.lo), abs(st.hi - st.tilt), 0.6 * acc, 0.01) * 1.3
     lo, hi = max(0.0, st.tilt - half), min(90.0, st.tilt + half)
     if hi - lo < 1e-9:
         return
-    head = f"step {st.number}: set {deg(st.tilt)}°, window {deg(st.lo)}-{deg(st.hi)}° ({deg(st.hi - st.lo)}° wide)"
-    title(c, x + w / 2, y - 22, w, head, size=7.0, bold=False, role="inset")
     s = w / (hi - lo)
     px = lambda a: x + (min(max(a, lo), hi) - lo) * s  # noqa: E731
     if fd["max_tilt"] < hi:
@@ -163,10 +222,12 @@ def _inset(c: Canvas, view: PartView, st, box: tuple, fd: dict, direction: int) 
     c.hatch(px(st.lo), y, px(st.hi) - px(st.lo), h, spacing=2.5, grey=0.35, direction=direction)
     near = [lv.angle for lv in view.levels if lo <= lv.angle <= hi]
     c.segments([[(px(a), y), (px(a), y + h)] for a in near], 0.0, 0.7)
+    c.segments([[(px(a), y), (px(a), y + h)] for a in _hazards(view, st) if lo <= a <= hi], 0.0, 0.7, dash=(1, 1.5))
+    _robust(c, st, px, y + h - ROBUST_H - 2)
     tx = px(st.tilt)
     c.polygon([(tx - 3.5, y - 7), (tx + 3.5, y - 7), (tx, y)], fill=1.0, stroke=0.0, lw=0.8)
     if acc > 0:
-        a0, a1 = px(st.tilt - acc), px(st.tilt + acc)
+        a0, a1 = px(st.tilt - acc / 2), px(st.tilt + acc / 2)
         yy = y + h / 2
         c.segments([[(a0, yy), (a1, yy)], [(a0, yy - 3), (a0, yy + 3)], [(a1, yy - 3), (a1, yy + 3)]], 0.0, 1.1)
     c.rect(x, y, w, h, stroke=0.0, lw=0.6)

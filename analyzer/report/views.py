@@ -21,6 +21,7 @@ from .canvas import Canvas, text_box
 from .draw import FINAL, RESTING, UNSTABLE, WIDTH, legend, swatch, title
 from .model import PartView
 from .numbers import faces as faces_text
+from .numbers import share
 
 #: Viewpoints: (title, elevation, azimuth) in degrees.
 VIEWS = (("from above", 28.0, -60.0), ("from below", -28.0, 120.0))
@@ -146,13 +147,14 @@ def _fit(proj: dict, x: float, y: float, w: float, h: float):
     return to_page, s
 
 def draw_view(c: Canvas, view: PartView, box: tuple, elev: float, azim: float, rest_on: int | None = None,
-              labels=(), heading: str = "", edges: bool = True) -> None:
+              labels=(), heading: str = "", edges: bool = True) -> tuple:
     """The part seen from (elev, azim) in ``box`` (x, y, w, h points), titled ``heading``
-    (above the picture, inside the box), with the faces ``labels`` labelled where visible."""
+    (above the picture, inside the box), with the faces ``labels`` labelled where visible;
+    returns (the map from projected mesh coordinates to the page, points per mesh unit)."""
     x, y, w, h = box
     top = title(c, x + w / 2, y, w - 4, heading, size=8.0) if heading else y
     proj = project(view, elev, azim, rest_on)
-    to_page, _ = _fit(proj, x, top + 2, w, y + h - top - 2)
+    to_page, scale = _fit(proj, x, top + 2, w, y + h - top - 2)
     if proj["table"] is not None:
         t = to_page(proj["table"])
         c.polygon(t, fill=0.985, stroke=0.45, lw=0.6)
@@ -185,6 +187,7 @@ def draw_view(c: Canvas, view: PartView, box: tuple, elev: float, azim: float, r
         c.polygon(centres[f][2], stroke=0.0, lw=1.6)
     c.polygon(outline, stroke=0.0, lw=0.9)
     _labels(c, view, [f for f in labels if f in centres], centres, outline, box)
+    return to_page, scale
 
 
 def _labels(c: Canvas, view: PartView, faces: list, centres: dict, outline: np.ndarray, box: tuple) -> None:
@@ -250,6 +253,44 @@ def views_figure(view: PartView) -> Canvas:
     legend(c, height - 20, [(swatch(FINAL), "final face of the strategy"), (swatch(RESTING), "resting (stable) face"),
                             (swatch(UNSTABLE), "unstable face"), (swatch(None, 0.0, 1.6), "target face (thick outline)")],
            x0=WIDTH / 2 - 250)
+    return c
+
+
+#: Poses drawn by ``poses_figure`` (the page's poses table lists them all), per row.
+MAX_POSES, POSES_PER_ROW = 12, 6
+
+
+def poses_figure(view: PartView) -> Canvas | None:
+    """The part resting in each of its poses (poses.py; at most MAX_POSES, the most likely
+    after a drop first), turned onto the pose's first face on the table; the poses the
+    recommended strategy ends in are titled in bold.  None for a part of one pose."""
+    poses = view.doc.get("poses") or []
+    if len(poses) < 2:
+        return None
+    ends = set((view.best or {}).get("poses") or [])
+    order = sorted(poses, key=lambda p: (p["id"] not in ends, -(p.get("drop_probability") or 0.0), p["id"]))
+    shown = order[:MAX_POSES]
+    w = WIDTH / POSES_PER_ROW
+    rows = -(-len(shown) // POSES_PER_ROW)
+    c = Canvas(WIDTH, rows * 118 + 4)
+    for i, p in enumerate(shown):
+        r, q = divmod(i, POSES_PER_ROW)
+        x, y = q * w + 3, r * 118 + 4
+        drop = p.get("drop_probability")
+        faces = p["faces"]
+        head = f"pose {p['id']}: " + (f"face {faces[0]}" if len(faces) == 1 else "faces " + ", ".join(map(str, faces))
+                                      if len(faces) <= 3 else f"{len(faces)} faces")
+        top = title(c, x + (w - 6) / 2, y, w - 6, head, size=7.0, bold=p["id"] in ends)
+        note = ["ends here"] if p["id"] in ends else []
+        note += [] if drop is None else [f"{share(drop)} of drops"]
+        if note:
+            top = title(c, x + (w - 6) / 2, top, w - 6, "; ".join(note), size=6.5, bold=False, role="note")
+        draw_view(c, view, (x, top, w - 6, y + 112 - top), *REST_VIEW, rest_on=p["faces"][0],
+                  edges=len(view.faces) <= 400)
+    if len(poses) > len(shown):
+        c.height += 12
+        c.text(WIDTH / 2, c.height - 4, f"the {len(shown)} most likely of {len(poses)} poses (all in the table)",
+               7.0, "middle", role="note")
     return c
 
 

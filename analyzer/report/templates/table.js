@@ -68,6 +68,10 @@
     });
     count.textContent = String(shown);
   }
+  var more = document.getElementById("more-columns");
+  function applyColumns() { table.classList.toggle("brief", !more.checked); }
+  more.addEventListener("change", applyColumns);
+  applyColumns();
   text.addEventListener("input", applyFilter);
   status.addEventListener("change", applyFilter);
   flagged.addEventListener("change", applyFilter);
