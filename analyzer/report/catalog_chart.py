@@ -1,4 +1,4 @@
-"""The index's catalog charts, as SVG: each analysed part's narrowest window against its
+"""The index's catalog charts, on ``Canvas``es (html.py writes them as SVG): each analysed part's narrowest window against its
 steepest tilt (the recommended strategy's), with the feeder's limits, whose points link to
 the part pages (degrees; a log scale for the windows, 0.001° to 90°); and the distribution
 of the parts' cycle times (seconds per part, probability.py), with the feeder's limit on
@@ -29,8 +29,8 @@ def chart_points(run: RunView) -> list:
     return out
 
 
-def catalog_chart(run: RunView) -> str | None:
-    """The chart as SVG text, or None when no part has a strategy to plot."""
+def catalog_chart(run: RunView) -> Canvas | None:
+    """The chart, or None when no part has a strategy to plot."""
     pts = chart_points(run)
     if not pts:
         return None
@@ -69,7 +69,7 @@ def catalog_chart(run: RunView) -> str | None:
     legend(c, H - 22, [(lambda cv, x, y: cv.circle(x + 7, y, 3, fill=1.0, stroke=0.0), "clean part"),
                        (lambda cv, x, y: cv.circle(x + 7, y, 3, fill=0.0, stroke=0.0), "flagged part"),
                        (lambda cv, x, y: cv.rect(x, y - 4, 14, 8, fill=0.9), "beyond the feeder's limits")], x0=40)
-    return c.svg("catalog chart")
+    return c
 
 
 #: The cycle-time histogram's size and plot box (points).
@@ -85,7 +85,7 @@ def cycle_bins(top: float) -> list:
     return [k * width for k in range(n + 1)]
 
 
-def cycle_chart(run: RunView) -> str | None:
+def cycle_chart(run: RunView) -> Canvas | None:
     """The histogram of the analysed parts' cycle times (seconds per part of the
     recommended strategy, ``cycle_s``), flagged parts dark at the foot of each bar, the
     feeder's ``max_repetitions`` times its ``wobble_s`` as a dashed line; None when no part
@@ -139,4 +139,4 @@ def cycle_chart(run: RunView) -> str | None:
     if none:
         c.text(20, low + 2, f"{none} analysed part(s) without a cycle time (planar or dynamic-model plans)", 6.5,
                va="top", role="note")
-    return c.svg("cycle times")
+    return c

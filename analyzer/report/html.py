@@ -138,6 +138,7 @@ def render_index(run: RunView, pdf: str | None, entries: dict | None = None, com
     columns = [{"extra": False, **c} for c in columns]
     from .catalog_chart import catalog_chart, cycle_chart
     chart, cycles = catalog_chart(run), cycle_chart(run)
+    chart, cycles = chart and chart.svg("catalog chart"), cycles and cycles.svg("cycle times")
     return ENV.get_template("index.html").render(
         version=__version__, run=_RunAttrs(run.run), rows=rows, totals=run.totals, flag_counts=run.flag_counts,
         columns=columns, pdf=pdf, errors=errors, chart=chart, cycles=cycles, diff=_diff(run, compare))
