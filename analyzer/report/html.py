@@ -231,7 +231,6 @@ def _odds(view: PartView) -> dict | None:
     return {"ends_on": f"{share(best['yield'])} of the parts end {where}",
             "split": dist_text(inside, 4) if len(faces) > 1 else "",
             "arriving": dist_text(view.doc.get("start_distribution")),
-            "yield": share(best["yield"]), "repetitions": best["repetitions"],
             "per_part": ("uncountably many wobbles" if best["repetitions"] is None else
                          f"{best['repetitions']} wobble" + ("" if best["repetitions"] == 1 else "s")),
             "expected": best["expected_wobbles"], "cycle": seconds(best["cycle_s"]),
