@@ -1,11 +1,10 @@
-"""Design-review reports of a results folder: index.html, parts/<stem>.html with PNG
-figures beside them, and report.pdf.
+"""Design-review reports of a results folder: index.html, parts/<stem>.html with their
+figures inline (SVG; a planar part's as PNGs beside the page), and report.pdf.
 
 Works from the folder's files alone (run.json, summary.csv, parts/*.json; see
 docs/reports.md), so ``analyzer report OUT`` re-renders without re-analysing.  Part
-pages are rendered in parallel with joblib; each worker builds its matplotlib figures
-once (Agg canvases, no pyplot state) and draws each part in a forked child of its own
-(``analyzer.isolation``), within the per-part time and memory limits of the run: a part
+pages are rendered in parallel with joblib; each worker draws each part in a forked
+child of its own (``analyzer.isolation``), within the per-part time and memory limits of the run: a part
 whose pages cannot be drawn within them gets a page (and booklet page) saying so, and
 every other part renders as usual.
 
