@@ -22,6 +22,7 @@ from analyzer.cli import main
 from analyzer.errors import AnalyzerError
 from analyzer.outdir import MARKER, output_lock
 from analyzer.pipeline import analyze_task, run_catalog
+from analyzer.report.booklet import PAGES_PER_PART
 from test_faults import assert_nothing_torn, wait_for
 from test_pipeline import big_catalog, make_catalog, part_files, process_running
 
@@ -336,7 +337,7 @@ def test_a_part_whose_pages_cannot_be_drawn_within_the_limits_gets_a_notice(tmp_
     assert {k: v for k, v in pages(out).items() if k != "coin.html"} == \
            {k: v for k, v in pages(clean).items() if k != "coin.html"}
     with pikepdf.open(out / "report.pdf") as a, pikepdf.open(clean / "report.pdf") as b:
-        assert len(a.pages) == len(b.pages) - 2  # the coin's notice is one page, its plan three
+        assert len(a.pages) == len(b.pages) - (PAGES_PER_PART - 1)  # the coin's notice is one page
 
     monkeypatch.undo()
     written = render_reports(out, jobs=1, pdf="all")
