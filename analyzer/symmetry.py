@@ -34,6 +34,11 @@ from scipy.spatial import cKDTree
 from .frozen import ReadOnlyArrays
 from .hull import Faces
 
+#: Hulls of at most this many faces find a moved normal's nearest faces in the full
+#: distance matrix (a few numpy calls) instead of a KD-tree (whose build and queries cost
+#: more than the whole matrix for a small hull).
+DENSE_FACES = 64
+
 #: Default tolerance, relative to the part's bounding-box diagonal: a thousand times the
 #: float32 rounding of a CAD mesh (about 1e-7), and far below anything a feeder could
 #: tell apart (a centre of mass 1e-4 of the size off moves transition angles by ~0.01°).
@@ -84,7 +89,7 @@ def symmetry_group(faces: Faces, com, tol: float = DEFAULT_TOL) -> Symmetry:
     for pair in pairs:
         if pair in group.pairs or pair in failed:
             continue
-        found = geo.verify(geo.frame_map(a, b, *pair, proper=True))
+        found = geo.verify(geo.frame_map(a, b, *pair, proper=True), proper=True)
         if found is None or not group.extend(*found):
             failed |= group.orbit(pair)
         elif failed:
@@ -94,7 +99,7 @@ def symmetry_group(faces: Faces, com, tol: float = DEFAULT_TOL) -> Symmetry:
     for pair in pairs:
         if pair in tried:
             continue
-        mirror = geo.verify(geo.frame_map(a, b, *pair, proper=False))
+        mirror = geo.verify(geo.frame_map(a, b, *pair, proper=False), proper=False)
         if mirror is not None:
             break
         tried |= group.orbit(pair)
@@ -123,7 +128,9 @@ class _Geometry:
         self.reach = np.maximum.reduceat(np.linalg.norm(corners, axis=1), starts)
         tangent = corners - self.height[face_of, None] * self.normals[face_of]
         self.spread = np.maximum.reduceat(np.linalg.norm(tangent, axis=1), starts)
-        self.tree = cKDTree(self.normals)
+        self.tree = cKDTree(self.normals) if self.n > DENSE_FACES else None
+        self.weighted = (self.normals * self.areas[:, None]).T  # Kabsch's area-weighted normals
+        self.rows = np.arange(self.n)
         self.probe = np.argsort(-self.areas, kind="stable")[:8]
         order = np.argsort(self.height, kind="stable")
         self._by_height, self._sorted_h = order, self.height[order]
@@ -148,7 +155,7 @@ class _Geometry:
                  - np.searchsorted(self._sorted_h, h - self.length, side="left"))
         ranked = decent[np.lexsort((decent, -self.areas[decent], count))]
         a = int(ranked[0])
-        sines = np.linalg.norm(np.cross(self.normals, self.normals[a]), axis=1)
+        sines = np.linalg.norm(_cross(self.normals, self.normals[a]), axis=1)
         wide = ranked[sines[ranked] >= 0.5]
         if len(wide):
             return a, int(wide[0])
@@ -175,7 +182,7 @@ class _Geometry:
             e1 = self.normals[x]
             e2 = self.normals[y] - (self.normals[y] @ e1) * e1
             e2 /= np.linalg.norm(e2)
-            return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+            return np.stack([e1, e2, _cross(e1, e2)], axis=1)
         target = frame(a2, b2)
         if not proper:
             target[:, 2] *= -1
@@ -185,19 +192,19 @@ class _Geometry:
         """For each permutation (rows of ``perms``, or one), the orthogonal map of the
         given determinant sign closest to taking every normal n_i to n_perm[i], weighted
         by area (Kabsch)."""
-        h = (self.normals * self.areas[:, None]).T @ self.normals[perms]
+        h = self.weighted @ self.normals[perms]
         u, _, vt = np.linalg.svd(h)
         v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
-        d = np.sign(np.linalg.det(v @ ut)) * (1 if proper else -1)
-        flip = np.stack([np.ones_like(d), np.ones_like(d), d], axis=-1)  # diag(1, 1, d)
+        flip = np.ones(h.shape[:-2] + (3,))  # diag(1, 1, d)
+        flip[..., 2] = np.sign(np.linalg.det(v @ ut)) * (1 if proper else -1)
         return (v * flip[..., None, :]) @ ut
 
     def error(self, rots: np.ndarray, perms: np.ndarray) -> np.ndarray:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
-        moved = self.normals @ np.swapaxes(rots, -1, -2)
-        gap = np.linalg.norm(moved - self.normals[perms], axis=-1)
-        return self.misfit(np.arange(self.n), perms, gap).max(axis=-1)
+        off = self.normals @ np.swapaxes(rots, -1, -2) - self.normals[perms]
+        gap = np.sqrt(np.add.reduce(off * off, axis=-1))  # np.linalg.norm's sum, without its checks
+        return self.misfit(self.rows, perms, gap).max(axis=-1)
 
     def misfit(self, i, j, gap):
         """A bound on the distance from any corner of face i, moved by R, to the plane of
@@ -208,24 +215,33 @@ class _Geometry:
         h = self.height[i]  # i, j and gap broadcast together
         return np.abs(h - self.height[j]) + np.abs(h) * gap ** 2 / 2 + self.spread[i] * gap
 
-    def verify(self, guess: np.ndarray):
-        """(map, permutation) if the map ``guess`` is, once fitted, a symmetry; else None."""
-        proper = np.linalg.det(guess) > 0
+    def nearest(self, moved: np.ndarray, k: int) -> tuple:
+        """(dist, idx), each (m, k): the k faces whose normals are nearest to each of the
+        m ``moved`` normals, nearest first."""
+        if self.tree is None:
+            off = moved[:, None, :] - self.normals[None, :, :]
+            dist = np.sqrt(np.add.reduce(off * off, axis=-1))
+            idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
+            return np.take_along_axis(dist, idx, axis=1), idx
+        dist, idx = self.tree.query(moved, k=k)
+        return dist.reshape(len(moved), k), idx.reshape(len(moved), k)
+
+    def verify(self, guess: np.ndarray, proper: bool):
+        """(map, permutation) if the map ``guess`` (of determinant +1 if ``proper``, else
+        -1) is, once fitted, a symmetry; else None."""
         # Most wrong candidates already send one of the largest faces nowhere near a face.
-        dist, idx = self.tree.query(self.normals[self.probe] @ guess.T)
+        dist, idx = self.nearest(self.normals[self.probe] @ guess.T, 1)
         slack = 10 * self.length
-        if np.any(self.misfit(self.probe, idx, dist) > slack):
+        if np.any(self.misfit(self.probe, idx[:, 0], dist[:, 0]) > slack):
             return None
         rot = guess
         perm = None
+        k = min(4, self.n)
         for _ in range(2):  # assign, fit, and assign again with the fitted map
-            moved = self.normals @ rot.T
-            k = min(4, self.n)
-            dist, idx = self.tree.query(moved, k=k)
-            dist, idx = dist.reshape(self.n, k), idx.reshape(self.n, k)
-            cost = self.misfit(np.arange(self.n)[:, None], idx, dist)
-            new = idx[np.arange(self.n), np.argmin(cost, axis=1)]
-            if np.unique(new).size != self.n:
+            dist, idx = self.nearest(self.normals @ rot.T, k)
+            cost = self.misfit(self.rows[:, None], idx, dist)
+            new = idx[self.rows, np.argmin(cost, axis=1)]
+            if np.bincount(new, minlength=self.n).max() != 1:  # not a permutation
                 return None
             if perm is not None and np.array_equal(new, perm):
                 break
@@ -287,6 +303,13 @@ class _Group:
         rotations = np.array([self.rotations[k] for k in keys]).reshape(-1, 3, 3)
         perms = np.array([self.perms[k] for k in keys], dtype=np.int64).reshape(-1, self.geo.n)
         return rotations, perms
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (3-vectors): np.cross's arithmetic, without its set-up."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def rotation_axes(rotations: np.ndarray) -> list:

@@ -40,3 +40,61 @@ def test_spans_match_the_loop(seed):
     fast, slow = _spans(n, src, entry, in_start, in_width), _spans_loop(n, src, entry, in_start, in_width)
     for a, b in zip(fast, slow):
         assert np.array_equal(a, b)
+
+
+def _group_arrays(faces, com):
+    from analyzer.symmetry import symmetry_group
+    sym = symmetry_group(faces, com)
+    return sym.rotations, sym.perms, sym.mirror_matrix, sym.mirror_perm
+
+
+@pytest.mark.parametrize("name", ["cube", "brick", "hexagonal prism", "centred coin", "paper's coin", "hex nut",
+                                  "L-bracket", "brick with a hole near one corner", "twisted prism", "random pebble",
+                                  "20mm-xyz-cube.stl", "not_convex.obj", "tube.obj", "octagonal_pocket.stl"])
+def test_symmetry_dense_search_matches_the_kd_tree(name, monkeypatch):
+    """Small hulls find the nearest faces in the full distance matrix instead of the
+    KD-tree (symmetry.DENSE_FACES): the same group, bit for bit."""
+    from pathlib import Path
+
+    from analyzer import symmetry
+    from test_symmetry import CASES
+    if name in CASES:
+        mesh, com, *_ = CASES[name]
+        plan = analyze_part(mesh, com=com)
+    else:
+        plan = analyze_part(Path(__file__).parent / "meshes" / name)
+    assert plan.faces.n <= symmetry.DENSE_FACES
+    dense = _group_arrays(plan.faces, plan.com)
+    monkeypatch.setattr(symmetry, "DENSE_FACES", 0)
+    tree = _group_arrays(plan.faces, plan.com)
+    for a, b in zip(dense, tree):
+        assert (a is None and b is None) or np.array_equal(a, b)
+
+
+def test_cross_matches_numpy():
+    from analyzer.symmetry import _cross
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    assert np.array_equal(_cross(a, b), np.cross(a, b))
+    assert np.array_equal(_cross(a[0], b), np.cross(a[0], b))
+    assert np.array_equal(_cross(a[1], b[2]), np.cross(a[1], b[2]))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_symmetry_dense_nearest_matches_the_kd_tree(seed):
+    """``_Geometry.nearest`` on a small hull (full distance matrix) against the KD-tree
+    query it replaces: the same faces and the same distances, bit for bit."""
+    from scipy.spatial import cKDTree
+    from scipy.spatial.transform import Rotation
+
+    from analyzer.symmetry import _Geometry
+    plan = analyze_part(random_polytope(np.random.default_rng(seed), 30))
+    geo = _Geometry(plan.faces, plan.com, 1e-4)
+    assert geo.tree is None
+    moved = plan.faces.normals @ Rotation.random(random_state=seed).as_matrix().T
+    for k in (1, 4):
+        dense = geo.nearest(moved, k)
+        geo.tree = cKDTree(geo.normals)
+        tree = geo.nearest(moved, k)
+        geo.tree = None
+        assert np.array_equal(dense[0], tree[0]) and np.array_equal(dense[1], tree[1])
