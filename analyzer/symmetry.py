@@ -27,6 +27,7 @@ order come out: a 64-facet cylinder's 128, a cube's 24, a tetrahedron's 12.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import islice
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -38,6 +39,9 @@ from .hull import Faces
 #: distance matrix (a few numpy calls) instead of a KD-tree (whose build and queries cost
 #: more than the whole matrix for a small hull).
 DENSE_FACES = 64
+
+#: Candidate maps probed at once (``_Geometry.candidates``).
+PROBE_BLOCK = 16
 
 #: Default tolerance, relative to the part's bounding-box diagonal: a thousand times the
 #: float32 rounding of a CAD mesh (about 1e-7), and far below anything a feeder could
@@ -86,20 +90,16 @@ def symmetry_group(faces: Faces, com, tol: float = DEFAULT_TOL) -> Symmetry:
     pairs = geo.candidate_pairs(a, b)
     group = _Group(geo, a, b)
     failed: set = set()
-    for pair in pairs:
-        if pair in group.pairs or pair in failed:
-            continue
-        found = geo.verify(geo.frame_map(a, b, *pair, proper=True), proper=True)
+    for pair, guess in geo.candidates(a, b, pairs, True, lambda p: p in group.pairs or p in failed):
+        found = None if guess is None else geo.verify(guess, proper=True)
         if found is None or not group.extend(*found):
             failed |= group.orbit(pair)
         elif failed:
             failed = set().union(*(group.orbit(p) for p in failed))
     mirror = None
     tried: set = set()
-    for pair in pairs:
-        if pair in tried:
-            continue
-        mirror = geo.verify(geo.frame_map(a, b, *pair, proper=False), proper=False)
+    for pair, guess in geo.candidates(a, b, pairs, False, tried.__contains__):
+        mirror = None if guess is None else geo.verify(guess, proper=False)
         if mirror is not None:
             break
         tried |= group.orbit(pair)
@@ -175,18 +175,43 @@ class _Geometry:
         order = np.lexsort((lb[ib], la[ia], misfit))
         return [(int(la[ia[k]]), int(lb[ib[k]])) for k in order]
 
-    def frame_map(self, a: int, b: int, a2: int, b2: int, proper: bool) -> np.ndarray:
-        """The orthogonal map taking the normals of a, b to those of a2, b2 (exactly for
-        a, in the plane of the two for b), of determinant +1 or -1."""
-        def frame(x, y):
-            e1 = self.normals[x]
-            e2 = self.normals[y] - (self.normals[y] @ e1) * e1
-            e2 /= np.linalg.norm(e2)
-            return np.stack([e1, e2, _cross(e1, e2)], axis=1)
-        target = frame(a2, b2)
+    def frame_maps(self, a: int, b: int, pairs: list, proper: bool) -> np.ndarray:
+        """(m, 3, 3): for each pair (a2, b2), the orthogonal map taking the normals of a, b
+        to those of a2, b2 (exactly for a, in the plane of the two for b), of determinant
+        +1 or -1."""
+        x = np.array([a] + [p for p, _ in pairs], dtype=np.int64)
+        y = np.array([b] + [q for _, q in pairs], dtype=np.int64)
+        e1, ny = self.normals[x], self.normals[y]
+        # Dot products as stacked matmuls: the arithmetic of the 1-D @ (and norm) per pair.
+        e2 = ny - (ny[:, None, :] @ e1[:, :, None])[:, 0] * e1
+        e2 /= np.sqrt(e2[:, None, :] @ e2[:, :, None])[:, 0]
+        frames = np.stack([e1, e2, _cross(e1, e2)], axis=2)
         if not proper:
-            target[:, 2] *= -1
-        return target @ frame(a, b).T
+            frames[1:, :, 2] *= -1
+        return frames[1:] @ frames[0].T
+
+    def probe_fits(self, guesses: np.ndarray) -> np.ndarray:
+        """For each map (m, 3, 3), whether it sends every one of the largest faces within
+        ten tolerances of some face: most wrong candidates already fail this."""
+        moved = (self.normals[self.probe] @ np.swapaxes(guesses, -1, -2)).reshape(-1, 3)
+        dist, idx = self.nearest(moved, 1)
+        cost = self.misfit(np.tile(self.probe, len(guesses)), idx[:, 0], dist[:, 0])
+        return ~np.any(cost.reshape(len(guesses), -1) > 10 * self.length, axis=1)
+
+    def candidates(self, a: int, b: int, pairs: list, proper: bool, skip):
+        """(pair, guess) for each of ``pairs`` not ``skip``ped when its turn comes (the
+        predicate is asked then, so it may change as the caller learns): guess is the
+        frame map of a, b onto the pair, or None if it fails the probe.  Probes run on
+        blocks of pairs at once (a pair skipped later was probed in vain, nothing more)."""
+        maps = self.frame_maps(a, b, pairs, proper)
+        fits: dict = {}
+        for k, pair in enumerate(pairs):
+            if skip(pair):
+                continue
+            if k not in fits:
+                block = list(islice((j for j in range(k, len(pairs)) if not skip(pairs[j])), PROBE_BLOCK))
+                fits.update(zip(block, self.probe_fits(maps[block]).tolist()))
+            yield pair, (maps[k] if fits[k] else None)
 
     def fit(self, perms: np.ndarray, proper: bool = True) -> np.ndarray:
         """For each permutation (rows of ``perms``, or one), the orthogonal map of the
@@ -219,9 +244,12 @@ class _Geometry:
         """(dist, idx), each (m, k): the k faces whose normals are nearest to each of the
         m ``moved`` normals, nearest first."""
         if self.tree is None:
-            off = moved[:, None, :] - self.normals[None, :, :]
-            dist = np.sqrt(np.add.reduce(off * off, axis=-1))
-            idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
+            d0, d1, d2 = (moved[:, c, None] - self.normals[:, c] for c in range(3))
+            dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)  # the tree's sum, in its order
+            if k == 1:
+                idx = np.argmin(dist, axis=1)[:, None]  # the first nearest, as a stable sort's
+            else:
+                idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
             return np.take_along_axis(dist, idx, axis=1), idx
         dist, idx = self.tree.query(moved, k=k)
         return dist.reshape(len(moved), k), idx.reshape(len(moved), k)
@@ -229,11 +257,6 @@ class _Geometry:
     def verify(self, guess: np.ndarray, proper: bool):
         """(map, permutation) if the map ``guess`` (of determinant +1 if ``proper``, else
         -1) is, once fitted, a symmetry; else None."""
-        # Most wrong candidates already send one of the largest faces nowhere near a face.
-        dist, idx = self.nearest(self.normals[self.probe] @ guess.T, 1)
-        slack = 10 * self.length
-        if np.any(self.misfit(self.probe, idx[:, 0], dist[:, 0]) > slack):
-            return None
         rot = guess
         perm = None
         k = min(4, self.n)

@@ -98,3 +98,39 @@ def test_symmetry_dense_nearest_matches_the_kd_tree(seed):
         tree = geo.nearest(moved, k)
         geo.tree = None
         assert np.array_equal(dense[0], tree[0]) and np.array_equal(dense[1], tree[1])
+
+
+def _frame_map_one(normals, a, b, a2, b2, proper):
+    """The per-pair frame map the batched ``_Geometry.frame_maps`` replaced."""
+    def frame(x, y):
+        e1 = normals[x]
+        e2 = normals[y] - (normals[y] @ e1) * e1
+        e2 /= np.linalg.norm(e2)
+        return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+    target = frame(a2, b2)
+    if not proper:
+        target[:, 2] *= -1
+    return target @ frame(a, b).T
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_symmetry_frame_maps_and_probes_match_one_pair_at_a_time(seed):
+    """The candidate maps and their probe, batched, against one pair at a time: equal bit
+    for bit (maps) and the same verdicts."""
+    from analyzer.symmetry import _Geometry
+    rng = np.random.default_rng(seed)
+    plan = analyze_part(random_polytope(rng, 40))
+    geo = _Geometry(plan.faces, plan.com, 1e-4)
+    a, b = geo.frame_faces()
+    pairs = [(int(i), int(j)) for i, j in rng.integers(0, geo.n, (60, 2))
+             if abs(geo.normals[i] @ geo.normals[j]) < 0.99]
+    pairs.append((a, b))  # the identity, which passes the probe
+    for proper in (True, False):
+        maps = geo.frame_maps(a, b, pairs, proper)
+        fits = geo.probe_fits(maps)
+        for k, pair in enumerate(pairs):
+            one = _frame_map_one(geo.normals, a, b, *pair, proper)
+            assert np.array_equal(maps[k], one)
+            dist, idx = geo.nearest(geo.normals[geo.probe] @ one.T, 1)
+            assert fits[k] == (not np.any(geo.misfit(geo.probe, idx[:, 0], dist[:, 0]) > 10 * geo.length))
+        assert fits[-1] == proper and not fits[:-1].all()
