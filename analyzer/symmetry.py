@@ -311,6 +311,8 @@ class _Group:
                     found[key] = y
                     queue.append(y)
         new = [k for k in found if k not in self.perms]
+        if not new:  # already an element: the fit moved the candidate onto an element's pair
+            return True
         perms = np.array([found[k] for k in new])
         rots = geo.fit(perms)
         if np.any(geo.error(rots, perms) > geo.length):

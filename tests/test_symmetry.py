@@ -210,6 +210,7 @@ GROUPS = {
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @example("D4", 123, "physical")  # qhull's merged planes had made its faces 2e-5 rad asymmetric (hull.py)
+@example("D3", 717, "physical")  # a candidate verified as an element already in the group (an empty closure)
 @given(st.sampled_from(sorted(GROUPS)), st.integers(0, 2**32 - 1), st.sampled_from(["physical", "paper"]))
 def test_relabelling_by_a_detected_rotation_keeps_transitions_and_classes(name, seed, model):
     rng = np.random.default_rng(seed)
