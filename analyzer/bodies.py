@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import nnls
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError
+
+from .digraph import components
 
 #: Bodies whose convex hulls are closer than this fraction of the part's bounding-box
 #: diagonal touch (float32 exports move shared surfaces apart by about 1e-7).
@@ -36,9 +36,7 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     """(count, label per triangle) of the vertex-connected pieces, numbered by first
     triangle."""
     a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-    graph = coo_matrix((np.ones(2 * len(faces), dtype=np.int8), (np.r_[a, b], np.r_[b, c])),
-                       shape=(n_vertices, n_vertices))
-    _, vlabel = connected_components(graph, directed=False)
+    _, vlabel = components(n_vertices, np.r_[a, b], np.r_[b, c])
     tlabel = vlabel[a]
     _, first, inverse = np.unique(tlabel, return_index=True, return_inverse=True)
     rank = np.empty(len(first), dtype=np.int64)

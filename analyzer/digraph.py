@@ -1,4 +1,5 @@
-"""Strongly connected components of a digraph given by its edge list.
+"""Strongly connected components of a digraph given by its edge list (and the connected
+components of an undirected one).
 
 scipy's ``connected_components`` does the work; the sparse matrix it reads is built here
 directly in the form it wants (CSR, float64 data, int32 indices), which costs a fifth of
@@ -16,11 +17,20 @@ from scipy.sparse.csgraph import connected_components
 def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the digraph on
     vertices 0..n-1 with edges src[e] -> dst[e]."""
+    return connected_components(_csr(n, src, dst), directed=True, connection="strong")
+
+
+def components(n: int, src, dst) -> tuple[int, np.ndarray]:
+    """(number of components, (n,) component label per vertex) of the undirected graph
+    on vertices 0..n-1 with edges {src[e], dst[e]}; labels numbered by smallest vertex."""
+    return connected_components(_csr(n, src, dst), directed=False)
+
+
+def _csr(n: int, src, dst) -> csr_array:
     src = np.asarray(src, dtype=np.int64)
     dst = np.asarray(dst)
     if len(src) and np.any(src[1:] < src[:-1]):
         order = np.argsort(src, kind="stable")
         src, dst = src[order], dst[order]
     indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
-    graph = csr_array((np.ones(len(src)), np.ascontiguousarray(dst, dtype=np.int32), indptr), shape=(n, n))
-    return connected_components(graph, directed=True, connection="strong")
+    return csr_array((np.ones(len(src)), np.ascontiguousarray(dst, dtype=np.int32), indptr), shape=(n, n))

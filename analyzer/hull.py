@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from .digraph import components
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 
@@ -180,15 +181,11 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     """Label triangles so that two share a label iff they are connected through
     neighbours on the same plane."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     n = len(plane_id)
     src = np.repeat(np.arange(n), 3)
     dst = nbr.ravel()
     same = plane_id[src] == plane_id[dst]
-    graph = coo_matrix((np.ones(same.sum()), (src[same], dst[same])), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
+    _, labels = components(n, src[same], dst[same])
     # Relabel by first occurrence so labels are deterministic.
     _, first = np.unique(labels, return_index=True)
     remap = np.empty(labels.max() + 1, dtype=np.int64)

@@ -38,10 +38,9 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .bodies import body_labels, check_bodies
+from .digraph import components
 from .errors import GeometryError, MeshError
 from .hull import MAX_COORD
 
@@ -441,12 +440,10 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     src = np.concatenate([ta, ta + n])
     dst = np.where(agree, tb, tb + n)
     dst = np.concatenate([dst, np.where(agree, tb + n, tb)])
-    graph = coo_matrix((np.ones(len(src)), (src, dst)), shape=(2 * n, 2 * n))
-    _, label = connected_components(graph, directed=False)
+    _, label = components(2 * n, src, dst)
     if np.any(label[:n] == label[n:]):
         return faces, None  # non-orientable (a Moebius-like surface): leave it to the hull
-    _, piece = connected_components(
-        coo_matrix((np.ones(len(ta)), (ta, tb)), shape=(n, n)), directed=False)
+    _, piece = components(n, ta, tb)
     root = np.zeros(piece.max() + 1, dtype=np.int64)
     root[piece[::-1]] = np.arange(n)[::-1]  # the first triangle of every piece
     flip = label[:n] != label[root[piece]]

@@ -134,3 +134,20 @@ def test_symmetry_frame_maps_and_probes_match_one_pair_at_a_time(seed):
             dist, idx = geo.nearest(geo.normals[geo.probe] @ one.T, 1)
             assert fits[k] == (not np.any(geo.misfit(geo.probe, idx[:, 0], dist[:, 0]) > 10 * geo.length))
         assert fits[-1] == proper and not fits[:-1].all()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_components_match_the_coo_route(seed):
+    """``digraph.components`` (a directly built CSR) against scipy's undirected
+    components of the COO matrix the loader and hull built before: the same labels."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from analyzer.digraph import components
+    rng = np.random.default_rng(seed)
+    n = 200
+    src, dst = rng.integers(0, n, 150), rng.integers(0, n, 150)  # many components, isolated vertices, loops
+    src[:5] = dst[:5] = 7
+    expected = connected_components(coo_matrix((np.ones(150), (src, dst)), shape=(n, n)), directed=False)
+    got = components(n, src, dst)
+    assert got[0] == expected[0] and np.array_equal(got[1], expected[1])
