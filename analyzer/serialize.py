@@ -234,14 +234,7 @@ def judged(plan: PartPlan) -> dict:
                                 "relative": _g(plan.margins.tolerance / plan.margins.size),
                                 "part_size": _g(plan.margins.size)}
     if plan.target is not None:
-        s = plan.target.strategy
-        doc["target"] = {
-            "faces": list(plan.target.faces),
-            "reachable": s is not None,
-            **({"outcome": list(s.outcome), **_strategy(plan, s, plan.target.faces)} if s is not None else {}),
-        }
-        if plan.target.nearest is not None:
-            doc["target"].update(nearest_face=plan.target.nearest[0], nearest_angle_deg=_deg(plan.target.nearest[1]))
+        doc["target"] = target_record(plan.target, lambda s: _strategy(plan, s, plan.target.faces))
         ps = P.target_strategy
         doc["target"]["pose_target"] = {
             "poses": list(P.target), "faces": list(P.faces_of(P.target)), "reachable": ps is not None,
@@ -253,6 +246,18 @@ def judged(plan: PartPlan) -> dict:
     doc["notices"] = part_notices(doc)
     return doc
 
+
+
+def target_record(target, strategy_fields) -> dict:
+    """The document's ``target``: the declared faces, whether they are reachable, the
+    shortest strategy into them (``strategy_fields(strategy)``: its per-strategy fields),
+    and the resting face nearest a target direction no face matched (degrees)."""
+    s = target.strategy
+    out = {"faces": list(target.faces), "reachable": s is not None,
+           **({"outcome": list(s.outcome), **strategy_fields(s)} if s is not None else {})}
+    if target.nearest is not None:
+        out.update(nearest_face=target.nearest[0], nearest_angle_deg=_deg(target.nearest[1]))
+    return out
 
 def _dynamic(plan: PartPlan) -> dict:
     """The dynamic model's extra fields: the inertia it used and, per action, the

@@ -29,7 +29,7 @@ import numpy as np
 from .. import __version__
 from ..flags import part_flags, part_notices
 from ..recommend import recommended
-from ..serialize import SCHEMA_VERSION, _deg, _g, _vec
+from ..serialize import SCHEMA_VERSION, _deg, _g, _vec, target_record
 from ..strategy import Strategy
 from .angles import LEFT, RIGHT
 from .analyze import PlanarPlan
@@ -159,14 +159,7 @@ def planar_plan_to_dict(plan: PlanarPlan, part: str | None = None) -> dict:
     if plan.source.section is not None:
         doc["section"] = {k: _vec(v) for k, v in plan.source.section.items()}
     if plan.target is not None:
-        s = plan.target.strategy
-        doc["target"] = {
-            "faces": list(plan.target.faces),
-            "reachable": s is not None,
-            **({"outcome": list(s.outcome), **_strategy(plan, s, dec)} if s is not None else {}),
-        }
-        if plan.target.nearest is not None:
-            doc["target"].update(nearest_face=plan.target.nearest[0], nearest_angle_deg=_deg(plan.target.nearest[1]))
+        doc["target"] = target_record(plan.target, lambda s: _strategy(plan, s, dec))
     doc["recommended"] = recommended(doc)
     doc["flags"] = part_flags(doc)
     doc["notices"] = part_notices(doc)
