@@ -101,13 +101,26 @@ def recommended(doc: dict) -> dict | None:
     if not pool:
         return None
 
-    best = min((c for i, s in pool for c in _choices(i, s)), key=rank)
+    choices = sorted((c for i, s in pool for c in _choices(i, s)), key=rank)
+    best = choices[0]
     if best[1]["length"] == 0 and len(doc["poses"]) > 1:
         why = "the part starts in a single pose (its initial faces)"
     elif len(pool) > 1:
-        why += (", with the fewest feeder problems, then wobbles, then the largest centre-of-mass margin, "
-                "then the fewest expected wobbles, then the widest narrowest window")
+        runner_up = next(c for c in choices if c[0] != best[0])
+        why += f"; of {len(pool)} such strategies, {_decided(rank(best), rank(runner_up), doc.get('planar', False))}"
     return _entry(doc, best, source, why)
+
+
+def _decided(best: tuple, other: tuple, planar: bool) -> str:
+    """Which criterion of the ranking (module docstring, 3.) put ``best`` ahead of the
+    next candidate, in words."""
+    move = "tilts" if planar else "wobbles"
+    words = ("the one with the fewest feeder problems", f"the one with the fewest {move}",
+             "the one with the largest centre-of-mass margin on this feeder",
+             "the one with the fewest expected wobbles", "the one with the widest narrowest window",
+             "the one onto the lowest face ids")
+    k = next((k for k, (a, b) in enumerate(zip(best, other)) if a != b), len(words) - 1)
+    return words[min(k, len(words) - 1)]
 
 
 def _ids(ids) -> str:

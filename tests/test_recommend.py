@@ -58,10 +58,17 @@ def test_problems_outrank_length_and_ties_go_to_the_wider_window():
     doc = disputed_doc()
     # Without feeder problems on either, the single wobble wins...
     doc["feeder"] = Feeder(tilt_accuracy_deg=0.1).as_dict()
-    assert recommended(doc)["faces"] == [0]
+    best = recommended(doc)
+    assert best["faces"] == [0] and best["reason"].endswith("of 2 such strategies, the one with the fewest wobbles")
+    assert recommended({**doc, "planar": True})["reason"].endswith("the one with the fewest tilts")
     # ...and of two equally long strategies, the one whose narrowest window is wider.
     doc["orientable_poses"][1] = _entry(1, [30.0], [[20.0, 40.0]])
-    assert recommended(doc)["faces"] == [1]
+    best = recommended(doc)
+    assert best["faces"] == [1] and best["reason"].endswith("the one with the widest narrowest window")
+    # Only the face ids differ: the lower wins, and the reason says so.
+    doc["orientable_poses"][0] = _entry(0, [30.0], [[20.0, 40.0]])
+    best = recommended(doc)
+    assert best["faces"] == [0] and best["reason"].endswith("the one onto the lowest face ids")
 
 
 def test_target_and_unreachable_target():
