@@ -86,7 +86,7 @@ def _summary(entry: dict) -> str:
 
 
 def _repetitions(n) -> str:
-    return "uncountably many repetitions" if n is None else f"{n} repetition" + ("s" if n != 1 else "")
+    return "more than 10¹² repetitions" if n is None else f"{n} repetition" + ("s" if n != 1 else "")
 
 
 def _vector(v) -> str:

@@ -24,7 +24,7 @@ from analyzer.fileio import WriteError  # noqa: E402
 from analyzer.report import render_reports  # noqa: E402
 from analyzer.report.class_plot import class_layout  # noqa: E402
 from analyzer.report.model import Row, load_run, part_view  # noqa: E402
-from analyzer.report.numbers import deg  # noqa: E402
+from analyzer.report.numbers import deg, times, wobbles  # noqa: E402
 from analyzer.report.sheets import part_figures  # noqa: E402
 from analyzer.serialize import plan_to_dict  # noqa: E402
 
@@ -278,3 +278,12 @@ def test_the_diff_section_leads_the_index_and_links_the_parts(real_results, chro
         chromium.open(href)
         assert chromium.eval("document.querySelector('h1').textContent") in compare["added"]
     assert chromium.problems() == []
+
+
+def test_repetition_counts_in_words():
+    """A step that needs more than markov.LIMIT wobbles (repetitions None) says so with the
+    number, never as a count the feeder could run."""
+    from analyzer.markov import LIMIT
+    assert (times(1), times(19), wobbles(1), wobbles(19)) == ("once", "19 times", "1 wobble", "19 wobbles")
+    assert times(None) == "more than 10¹² times" and wobbles(None) == "more than 10¹² wobbles"
+    assert 10 ** 12 <= LIMIT < 10 ** 13  # the words' bound is the chain's

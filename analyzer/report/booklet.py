@@ -24,7 +24,7 @@ from ..text import margin_lines
 from .canvas import Canvas
 from .draw import plain
 from .model import PartView, RunView
-from .numbers import deg, seconds, share
+from .numbers import deg, seconds, share, wobbles
 from .numbers import faces as faces_label
 from .pdf import A4, Document, Page, fit, save, text_width
 from .sheets import DPI, clip
@@ -294,7 +294,7 @@ def sheet_lines(view: PartView) -> list:
     if view.odds and view.steps:
         best = view.best
         per = ", ".join(f"step {st.number} {_times(st.repetitions)}" for st in view.steps)
-        out.append(f"Wobble {per}: {_reps(best['repetitions'])} per part, {seconds(best['cycle_s'])} per part at "
+        out.append(f"Wobble {per}: {wobbles(best['repetitions'])} per part, {seconds(best['cycle_s'])} per part at "
                    f"{_g(fd.get('wobble_s'))} s a wobble. Most parts settle sooner ({best['expected_wobbles']:.3g} wobbles "
                    f"on average); the count makes {share(fd.get('settle_probability'))} of them settle.")
     else:
@@ -339,7 +339,7 @@ def _robust_text(view: PartView) -> str:
                             f"limited by: {m['limit']}")]
     if view.odds:
         lines += ["", "How often and how long:", *_wrapped(_ends_text(view)),
-                  *_wrapped(f"{_reps(best['repetitions'])} per part ({best['expected_wobbles']:.3g} expected), "
+                  *_wrapped(f"{wobbles(best['repetitions'])} per part ({best['expected_wobbles']:.3g} expected), "
                             f"{seconds(best['cycle_s'])} per part at {_g(doc['feeder'].get('wobble_s'))} s a wobble")]
     outcomes = doc.get("feasible_outcomes") or []
     if [o["faces"] for o in outcomes] != [o["faces"] for o in doc.get("outcomes", [])]:
@@ -358,10 +358,6 @@ def _robust_text(view: PartView) -> str:
             f"ended as planned from {sim['success']} of {sim['starts']} starts, {sim['wobbles_per_step']} wobbles a "
             f"step; {sim['wobbles_outside_model']} of {sim['wobbles']} wobbles outside the plan's model")]
     return "\n".join(lines) or "No centre-of-mass margin, probabilities or advice in this part's document."
-
-
-def _reps(n) -> str:
-    return "uncountably many wobbles" if n is None else f"{n} wobble" + ("" if n == 1 else "s")
 
 
 def _ends_text(view: PartView) -> str:
@@ -396,7 +392,7 @@ def _operator_text(view: PartView) -> str:
         lines.append("NOT within this feeder's limits (see the flags)")
     if view.odds:
         best = view.best
-        lines += [""] + _wrapped(f"{_ends_text(view)}; {_reps(best['repetitions'])} per part "
+        lines += [""] + _wrapped(f"{_ends_text(view)}; {wobbles(best['repetitions'])} per part "
                                  f"({best['expected_wobbles']:.3g} expected), {seconds(best['cycle_s'])} per part", "", "  ")
     flags = view.doc.get("flags", [])
     lines += ["", "Flags:" if flags else "Flags: none"]

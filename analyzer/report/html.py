@@ -14,7 +14,7 @@ from ..advice import advice_lines
 from ..margins import percent
 from ..text import margin_lines
 from .model import PartView, RunView
-from .numbers import deg, seconds, share
+from .numbers import deg, seconds, share, times, wobbles
 
 #: Listing caps for the collapsible tables of huge parts (the JSON has everything).
 MAX_LIST_ROWS = 1000
@@ -190,10 +190,6 @@ def _feeder_text(doc: dict) -> str:
             f"at most {f.get('max_wobbles', '?')} {move}")
 
 
-def _times(n) -> str:
-    return "uncountably many times" if n is None else "once" if n == 1 else f"{n} times"
-
-
 def _strategy_row(o: dict) -> dict:
     """What the page's strategy tables show of a document's strategy entry."""
     m = o.get("com_margin") or {}
@@ -231,8 +227,7 @@ def _odds(view: PartView) -> dict | None:
     return {"ends_on": f"{share(best['yield'])} of the parts end {where}",
             "split": dist_text(inside, 4) if len(faces) > 1 else "",
             "arriving": dist_text(view.doc.get("start_distribution")),
-            "per_part": ("uncountably many wobbles" if best["repetitions"] is None else
-                         f"{best['repetitions']} wobble" + ("" if best["repetitions"] == 1 else "s")),
+            "per_part": wobbles(best["repetitions"]),
             "expected": best["expected_wobbles"], "cycle": seconds(best["cycle_s"]),
             "wobble_s": f"{view.doc['feeder'].get('wobble_s', 0):g}", "q": view.doc["feeder"].get("settle_probability"),
             "drop_model": view.doc.get("drop_model"), "check": view.doc.get("kernel_check") or {}}
@@ -273,7 +268,7 @@ def render_part(view: PartView, images: dict, figures: dict | None = None) -> st
             com="(" + ", ".join(f"{c:.4g}" for c in doc["com"]) + ")",
             best=view.best, best_reason=view.best_reason, final=faces_text(view.final),
             initial=faces_text(doc["initial"]),
-            steps=[{**vars(s), "after_text": faces_text(s.after), "times": _times(s.repetitions),
+            steps=[{**vars(s), "after_text": faces_text(s.after), "times": times(s.repetitions),
                     "dist_text": dist_text(s.distribution)} for s in view.steps],
             target=({"faces_text": faces_text(doc["target"]["faces"]), "reachable": doc["target"]["reachable"]}
                     if doc.get("target") else None),

@@ -42,3 +42,18 @@ def seconds(s: float | None, dash: str = "—") -> str:
     if s is None:
         return dash
     return f"{s:,.0f} s" if s >= 10 else f"{s:.3g} s"
+
+
+#: What a repetition count of None means (markov.LIMIT: the chain needs more than 2**40
+#: wobbles to settle with the feeder's probability).
+NEVER = "more than 10¹²"
+
+
+def times(n: int | None) -> str:
+    """'once', '19 times', or 'more than 10¹² times' (a step that practically never settles)."""
+    return f"{NEVER} times" if n is None else "once" if n == 1 else f"{n} times"
+
+
+def wobbles(n: int | None) -> str:
+    """'1 wobble', '19 wobbles', or 'more than 10¹² wobbles'."""
+    return f"{NEVER} wobbles" if n is None else f"{n} wobble" + ("" if n == 1 else "s")

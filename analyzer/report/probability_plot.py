@@ -17,7 +17,7 @@ from __future__ import annotations
 from .canvas import Canvas
 from .draw import WIDTH, legend, swatch, title, x_axis
 from .model import PartView
-from .numbers import deg, share
+from .numbers import NEVER, deg, share
 
 DROP_ROWS = 8
 #: Faces a step bar names, darkest first (fill, hatched); "other faces" are white.
@@ -70,7 +70,7 @@ def stages(view: PartView) -> list:
         return out
     out = [("arriving", group(view.doc.get("start_distribution") or []))]
     for st in view.steps[:MAX_STAGES - 1]:
-        times = "uncountably many" if st.repetitions is None else str(st.repetitions)
+        times = NEVER if st.repetitions is None else str(st.repetitions)
         out.append((f"step {st.number}: {times} × {deg(st.tilt)}°", group(st.distribution or ())))
     return out
 
