@@ -285,6 +285,11 @@ def _half_circle(x, y):
     return np.mod(np.arctan2(y, x) + math.pi / 2, TWO_PI), np.where(np.hypot(x, y) > 0, math.pi, 0.0)
 
 
+#: Radians an edge's sector is widened by when looking for the items that may cross it
+#: (far above the roundoff of the arcs cut from it).
+_SECTOR_MARGIN = 1e-9
+
+
 class _QuasiStatic:
     """The wobble at ``tilt`` after the first tips, for all of them at once, one event
     deeper per round.  On each face f with COM foot p (height h) and the direction psi:
@@ -337,12 +342,19 @@ class _QuasiStatic:
             self.ptr[key] = np.searchsorted(cols[6], np.arange(n + 1))
 
     def _pairs(self, items: _Items, key: str):
-        """Every item against every edge of its face of one kind: (item index, edge row)."""
+        """Every item against every edge of its face of one kind whose sector its arc meets
+        (widened by ``_SECTOR_MARGIN``): (item index, edge row).  The others cannot move
+        it: every arc a pair cuts lies inside the edge's sector, so their overlap with the
+        item is exactly 0, and ``_cut`` leaves them out."""
         ptr = self.ptr[key]
         count = ptr[items.face + 1] - ptr[items.face]
         item = np.repeat(np.arange(len(items)), count)
         row = ptr[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
-        return item, row
+        cols = self.now if key == "now" else self.edges[key]
+        c, v = np.mod(cols[0][row] - _SECTOR_MARGIN, TWO_PI), cols[1][row] + 2 * _SECTOR_MARGIN
+        a, w = items.start[item], items.width[item]
+        meet = (np.mod(c - a, TWO_PI) < w) | (np.mod(a - c, TWO_PI) < v)
+        return item[meet], row[meet]
 
     def _cut(self, items: _Items, item, c, v, dst, gain, k, a) -> tuple:
         """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item): the

@@ -40,8 +40,8 @@ class Timer:
             self._wrap(probability.Wobbling, name, "block")
         for name in ("drop", "moves_at", "kernel_of", "kernel_check"):
             self._wrap(probability, name, name)
-        self._wrap(probability.markov, "settling", "settling")
-        self._wrap(probability.markov, "worst", "worst")
+        self._wrap(probability.markov.Chain, "settling", "settling")
+        self._wrap(probability.markov.Chain, "worst", "worst")
 
     def _wrap(self, module, name, label):
         inner = getattr(module, name)

@@ -2,13 +2,16 @@
 against the plain per-element loops they replaced: equal bit for bit, since every part
 document must stay byte-identical."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from analyzer import analyze_part
 from analyzer.shapes import random_polytope
-from analyzer.wobble import TWO_PI, _spans
+from analyzer.wobble import TWO_PI, _QuasiStatic, _spans, moves_at, tilted_landing, tips
+
+MESHES = Path(__file__).parent / "meshes"
 
 
 def _spans_loop(n, src, entry, in_start, in_width):
@@ -40,3 +43,39 @@ def test_spans_match_the_loop(seed):
     fast, slow = _spans(n, src, entry, in_start, in_width), _spans_loop(n, src, entry, in_start, in_width)
     for a, b in zip(fast, slow):
         assert np.array_equal(a, b)
+
+
+def _all_pairs(self, items, key):
+    """Every item against every edge of its face of one kind (the pairs the quasi-static
+    wobble looked at before it left out the edges whose sector an item's arc misses)."""
+    ptr = self.ptr[key]
+    count = ptr[items.face + 1] - ptr[items.face]
+    item = np.repeat(np.arange(len(items)), count)
+    row = ptr[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
+    return item, row
+
+
+def _moves(plan, tilts):
+    t = tips(plan.faces, plan.com, plan.transitions.stable)
+    return moves_at(t, tilts, tilted_landing(plan.probabilities.drop.settles_on))
+
+
+@pytest.mark.parametrize("part", ["round.stl", "fuze.obj", "idler_riser.STL", "octagonal_pocket.stl"]
+                         + [f"polytope-{seed}" for seed in range(4)])
+def test_wobble_sector_filter_matches_every_pair(part, monkeypatch):
+    """The quasi-static wobble's moves at tilts across the whole range are the same bit for
+    bit when every (item, edge) pair is looked at."""
+    if part.startswith("polytope"):
+        rng = np.random.default_rng(int(part.split("-")[1]))
+        pts = random_polytope(rng, 30)
+        plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])  # off-centre: unstable faces
+    else:
+        plan = analyze_part(MESHES / part)
+    tilts = np.radians(np.linspace(2.0, 88.0, 15)).tolist()
+    fast = _moves(plan, tilts)
+    monkeypatch.setattr(_QuasiStatic, "_pairs", _all_pairs)
+    slow = _moves(plan, tilts)
+    assert sum(len(m.src) for m in fast) > 0
+    for a, b in zip(fast, slow):
+        for field in ("src", "tip", "face", "p", "stay"):
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
