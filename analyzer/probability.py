@@ -254,27 +254,31 @@ def _reach_bits(n: int, src: np.ndarray, dst: np.ndarray) -> list:
 
 def _closure(label: np.ndarray, own: list, src, dst) -> list:
     """Per vertex the OR of ``own`` over the components reachable from its component
-    (the condensation of the edges src -> dst is a DAG)."""
+    (the condensation of the edges src -> dst is a DAG, its edges found with numpy;
+    each component done once its successors are)."""
     n_comp = len(own)
-    succ = [set() for _ in range(n_comp)]
-    for a, b in zip(label[src].tolist(), label[dst].tolist()):
-        if a != b:
-            succ[a].add(b)
-    done: dict = {}
+    a, b = np.asarray(label)[src].astype(np.int64), np.asarray(label)[dst].astype(np.int64)
+    key = np.unique(a[a != b] * n_comp + b[a != b])
+    ptr = np.searchsorted(key // n_comp, np.arange(n_comp + 1)).tolist()
+    succ = (key % n_comp).tolist()
+    done = [None] * n_comp
     for c in range(n_comp):
-        stack = [(c, False)]
+        stack = [c]
         while stack:
-            x, expanded = stack.pop()
-            if x in done:
+            x = stack[-1]
+            if done[x] is not None:
+                stack.pop()
                 continue
-            if expanded:
-                acc = own[x]
-                for y in succ[x]:
-                    acc |= done[y]
-                done[x] = acc
-            else:
-                stack.append((x, True))
-                stack.extend((y, False) for y in succ[x] if y not in done)
+            out = succ[ptr[x]:ptr[x + 1]]
+            pending = [y for y in out if done[y] is None]
+            if pending:
+                stack.extend(pending)
+                continue
+            acc = own[x]
+            for y in out:
+                acc |= done[y]
+            done[x] = acc
+            stack.pop()
     return [done[c] for c in label.tolist()]
 
 

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from analyzer import analyze_part
+from analyzer.probability import _reach_bits
 from analyzer.shapes import random_polytope
 from analyzer.wobble import TWO_PI, _QuasiStatic, _spans, moves_at, tilted_landing, tips
+from reference import reach
 
 MESHES = Path(__file__).parent / "meshes"
 
@@ -79,3 +81,22 @@ def test_wobble_sector_filter_matches_every_pair(part, monkeypatch):
     for a, b in zip(fast, slow):
         for field in ("src", "tip", "face", "p", "stay"):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
+@pytest.mark.parametrize("part", ["round.stl", "plate_holes.STL", "polytope-0", "polytope-1"])
+def test_reach_bits_match_plain_reachability(part):
+    """The kernel check's reachability bitsets (the condensation's closure) against a plain
+    search from every face (tests/reference.py), on the graphs G_k of real and random parts."""
+    if part.startswith("polytope"):
+        pts = random_polytope(np.random.default_rng(int(part.split("-")[1])), 30)
+        plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])
+    else:
+        plan = analyze_part(MESHES / part)
+    n, t = plan.faces.n, plan.transitions
+    lv = np.asarray(plan.spectrum.level_of)
+    for k in range(len(plan.spectrum.levels) + 1):
+        src, dst = t.src[lv <= k], t.dst[lv <= k]
+        adj = [[] for _ in range(n)]
+        for a, b in zip(src.tolist(), dst.tolist()):
+            adj[a].append(b)
+        assert _reach_bits(n, src, dst) == [sum(1 << w for w in reach(adj, [v])) for v in range(n)]
