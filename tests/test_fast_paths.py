@@ -2,13 +2,18 @@
 against the plain per-element loops they replaced: equal bit for bit, since every part
 document must stay byte-identical."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from analyzer import analyze_part
+from analyzer.probability import _reach_bits
 from analyzer.shapes import random_polytope
-from analyzer.wobble import TWO_PI, _spans
+from analyzer.wobble import TWO_PI, _QuasiStatic, _spans, moves_at, tilted_landing, tips
+from reference import reach
+
+MESHES = Path(__file__).parent / "meshes"
 
 
 def _spans_loop(n, src, entry, in_start, in_width):
@@ -54,8 +59,6 @@ def _group_arrays(faces, com):
 def test_symmetry_dense_search_matches_the_kd_tree(name, monkeypatch):
     """Small hulls find the nearest faces in the full distance matrix instead of the
     KD-tree (symmetry.DENSE_FACES): the same group, bit for bit."""
-    from pathlib import Path
-
     from analyzer import symmetry
     from test_symmetry import CASES
     if name in CASES:
@@ -151,3 +154,56 @@ def test_components_match_the_coo_route(seed):
     expected = connected_components(coo_matrix((np.ones(150), (src, dst)), shape=(n, n)), directed=False)
     got = components(n, src, dst)
     assert got[0] == expected[0] and np.array_equal(got[1], expected[1])
+def _all_pairs(self, items, key):
+    """Every item against every edge of its face of one kind (the pairs the quasi-static
+    wobble looked at before it left out the edges whose sector an item's arc misses)."""
+    ptr = self.ptr[key]
+    count = ptr[items.face + 1] - ptr[items.face]
+    item = np.repeat(np.arange(len(items)), count)
+    row = ptr[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
+    return item, row
+
+
+def _moves(plan, tilts):
+    t = tips(plan.faces, plan.com, plan.transitions.stable)
+    return moves_at(t, tilts, tilted_landing(plan.probabilities.drop.settles_on))
+
+
+@pytest.mark.parametrize("part", ["round.stl", "fuze.obj", "idler_riser.STL", "octagonal_pocket.stl"]
+                         + [f"polytope-{seed}" for seed in range(4)])
+def test_wobble_sector_filter_matches_every_pair(part, monkeypatch):
+    """The quasi-static wobble's moves at tilts across the whole range are the same bit for
+    bit when every (item, edge) pair is looked at."""
+    if part.startswith("polytope"):
+        rng = np.random.default_rng(int(part.split("-")[1]))
+        pts = random_polytope(rng, 30)
+        plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])  # off-centre: unstable faces
+    else:
+        plan = analyze_part(MESHES / part)
+    tilts = np.radians(np.linspace(2.0, 88.0, 15)).tolist()
+    fast = _moves(plan, tilts)
+    monkeypatch.setattr(_QuasiStatic, "_pairs", _all_pairs)
+    slow = _moves(plan, tilts)
+    assert sum(len(m.src) for m in fast) > 0
+    for a, b in zip(fast, slow):
+        for field in ("src", "tip", "face", "p", "stay"):
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
+@pytest.mark.parametrize("part", ["round.stl", "plate_holes.STL", "polytope-0", "polytope-1"])
+def test_reach_bits_match_plain_reachability(part):
+    """The kernel check's reachability bitsets (the condensation's closure) against a plain
+    search from every face (tests/reference.py), on the graphs G_k of real and random parts."""
+    if part.startswith("polytope"):
+        pts = random_polytope(np.random.default_rng(int(part.split("-")[1])), 30)
+        plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])
+    else:
+        plan = analyze_part(MESHES / part)
+    n, t = plan.faces.n, plan.transitions
+    lv = np.asarray(plan.spectrum.level_of)
+    for k in range(len(plan.spectrum.levels) + 1):
+        src, dst = t.src[lv <= k], t.dst[lv <= k]
+        adj = [[] for _ in range(n)]
+        for a, b in zip(src.tolist(), dst.tolist()):
+            adj[a].append(b)
+        assert _reach_bits(n, src, dst) == [sum(1 << w for w in reach(adj, [v])) for v in range(n)]
