@@ -4,8 +4,10 @@ components of an undirected one).
 scipy's ``connected_components`` does the work; the sparse matrix it reads is built here
 directly in the form it wants (CSR, float64 data, int32 indices), which costs a fifth of
 going through a COO matrix of int8 ones: a part's analysis asks this of dozens of small
-graphs.  The matrix is the one the COO route builds (each row's edges in input order,
-duplicates kept), so the labels are the same too.
+graphs.  The matrix is in canonical form (each row's columns sorted, no repeats), the one
+the COO route's conversion makes, so the labels are the same too.  It must be: scipy 1.17
+reads a CSR matrix as given, and repeated columns in a row made its strong components
+loop forever or put vertices of different components together (tests/test_digraph.py).
 """
 from __future__ import annotations
 
@@ -27,10 +29,8 @@ def components(n: int, src, dst) -> tuple[int, np.ndarray]:
 
 
 def _csr(n: int, src, dst) -> csr_array:
-    src = np.asarray(src, dtype=np.int64)
-    dst = np.asarray(dst)
-    if len(src) and np.any(src[1:] < src[:-1]):
-        order = np.argsort(src, kind="stable")
-        src, dst = src[order], dst[order]
+    """The adjacency matrix in canonical form: edges sorted by (src, dst), each once."""
+    key = np.unique(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
+    src, dst = np.divmod(key, n) if n else (key, key)
     indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
-    return csr_array((np.ones(len(src)), np.ascontiguousarray(dst, dtype=np.int32), indptr), shape=(n, n))
+    return csr_array((np.ones(len(key)), dst.astype(np.int32), indptr), shape=(n, n))
