@@ -8,19 +8,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analyzer.digraph import components, strong_components
+from reference import reach
 
 
-def reach(n, src, dst, v):
+def reached(n, src, dst) -> list:
+    """Per vertex, the vertices reachable from it (tests/reference.py's search)."""
     adj = [[] for _ in range(n)]
     for a, b in zip(src, dst):
         adj[a].append(b)
-    seen, stack = {v}, [v]
-    while stack:
-        for w in adj[stack.pop()]:
-            if w not in seen:
-                seen.add(w)
-                stack.append(w)
-    return seen
+    return [reach(adj, [v]) for v in range(n)]
+
+
+def strong_blocks(n, src, dst) -> list:
+    """Per vertex, its strong component by definition: the vertices it reaches and that reach it."""
+    r = reached(n, src, dst)
+    return [frozenset(u for u in r[v] if v in r[u]) for v in range(n)]
 
 
 def same_partition(label, blocks):
@@ -39,8 +41,7 @@ def test_strong_components_are_mutual_reachability(graph):
     n, edges = graph
     src, dst = [a for a, _ in edges], [b for _, b in edges]
     count, label = strong_components(n, src, dst)
-    reached = [reach(n, src, dst, v) for v in range(n)]
-    blocks = [frozenset(u for u in reached[v] if v in reached[u]) for v in range(n)]
+    blocks = strong_blocks(n, src, dst)
     assert count == len(set(blocks)) and same_partition(label, blocks)
 
 
@@ -50,8 +51,7 @@ def test_components_are_undirected_reachability(graph):
     n, edges = graph
     src, dst = [a for a, _ in edges], [b for _, b in edges]
     count, label = components(n, src, dst)
-    both = (src + dst, dst + src)
-    blocks = [frozenset(reach(n, *both, v)) for v in range(n)]
+    blocks = [frozenset(r) for r in reached(n, src + dst, dst + src)]
     assert count == len(set(blocks)) and same_partition(label, blocks)
 
 
@@ -66,6 +66,5 @@ def test_the_graph_that_looped():
         if (n, m) == (51, 171):
             break
     count, label = strong_components(n, src, dst)
-    reached = [reach(n, src.tolist(), dst.tolist(), v) for v in range(n)]
-    blocks = [frozenset(u for u in reached[v] if v in reached[u]) for v in range(n)]
+    blocks = strong_blocks(n, src.tolist(), dst.tolist())
     assert count == len(set(blocks)) == 9 and same_partition(label, blocks)
