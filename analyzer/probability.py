@@ -353,6 +353,34 @@ def document_fields(probs: PartProbabilities | None) -> dict:
                              "differs": [[k, f, list(g), list(p)] for k, f, g, p in c.differs]}}
 
 
+
+def disagreements(doc: dict, entry: dict) -> list:
+    """Where the wobble physics and a strategy entry's plan part ways (the document's
+    ``kernel_check.differs`` at the entry's actions): per step, per (plan, physics) pair,
+    {"step", "tilt_deg", "faces": the faces a part may be on before the step that go
+    differently, "share": the parts on them then (probability), "plan": the faces the
+    planner's graph leaves a part on from there, "physics": those the kernel's chain does}.
+    Empty without probabilities, or where they agree: this is what a yield below one on a
+    strategy that forces its faces comes from."""
+    check, steps = doc.get("kernel_check"), entry.get("steps")
+    if not check or not steps:
+        return []
+    differs = {}
+    for k, f, plan, physics in check["differs"]:
+        differs.setdefault(k, []).append((f, tuple(plan), tuple(physics)))
+    before = dict(doc["start_distribution"])
+    out = []
+    for number, (k, step) in enumerate(zip(entry["strategy"], steps), start=1):
+        groups: dict = {}
+        for f, plan, physics in differs.get(k, ()):
+            if before.get(f, 0.0) > 0:
+                groups.setdefault((plan, physics), []).append(f)
+        for (plan, physics), faces in sorted(groups.items(), key=lambda g: -sum(before[f] for f in g[1])):
+            out.append({"step": number, "tilt_deg": step["tilt_deg"], "faces": faces,
+                        "share": sum(before[f] for f in faces), "plan": list(plan), "physics": list(physics)})
+        before = dict(step["distribution"])
+    return out
+
 def strategy_fields(probs: PartProbabilities | None, actions, faces, feeder: Feeder) -> dict:
     """A strategy's fields: per step {tilt_deg, repetitions, expected_wobbles,
     distribution [[face, p], ...]}, the yield on ``faces``, the total repetitions and

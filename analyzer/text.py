@@ -16,6 +16,7 @@ import math
 from .advice import advice_lines
 from .analyze import PartPlan
 from .margins import percent
+from .probability import disagreements
 from .serialize import face_records
 
 
@@ -162,6 +163,14 @@ def _where(doc: dict, faces, poses) -> str:
     return f"in {_poses_text(poses)}, on {faces_text(faces)}"
 
 
+
+def disagreement_lines(doc: dict, entry: dict) -> list:
+    """Where a wobble's physics does not do what the plan counts on (``probability.disagreements``),
+    a line per step and group of faces."""
+    return [f"at step {d['step']} ({d['tilt_deg']:.2f}°) the wobble physics takes a part from {faces_text(d['faces'])} "
+            f"({_percent(d['share'])} of parts then) to {faces_text(d['physics'])}, not to {faces_text(d['plan'])} as the "
+            "plan counts on (docs/theory.md, \"Kernel check\")" for d in disagreements(doc, entry)]
+
 def answer(doc: dict, name: str) -> list:
     """The lines that answer "what can this part be forced onto, and how?"."""
     fd = doc["feeder"]
@@ -183,6 +192,7 @@ def answer(doc: dict, name: str) -> list:
             cycle = "" if best["cycle_s"] is None else f", {best['cycle_s']:.4g} s per part at {fd['wobble_s']:g} s a wobble"
             out.append(f"  ends on {ends_on(best) or faces_text(best['faces'])}; {_repetitions(best['repetitions'])} "
                        f"({best['expected_wobbles']:.3g} wobbles expected){cycle}")
+        out += ["  " + line for line in disagreement_lines(doc, best)]
         out += ["  " + line for line in margin_lines(doc, best)]
     out.append("")
     if doc["flags"]:

@@ -151,3 +151,33 @@ def test_the_simulated_replay_when_the_document_has_one(tmp_path):
     assert f"{sim['success']} of {sim['starts']} starts" in replay
     assert f"{sim['wobbles_outside_model']} of {sim['wobbles']} wobbles" in replay
     assert re.search(rf"ended as planned from {sim['success']} of {sim['starts']} starts", sheet(doc, tmp_path))
+
+
+def test_where_the_wobble_physics_and_the_plan_part_ways_the_page_and_plan_say_so(coin):
+    """plate_holes.STL (198 faces): the planner forces face 0 in one wobble at ~86.3°, but
+    the quasi-static kernel keeps a part on face 1 there (its yield is below one half). The
+    document's kernel check says so; the page and `analyzer plan` name the step, the faces,
+    the share of the parts on them (the start distribution's, summed here) and both ends."""
+    from pathlib import Path
+
+    from analyzer.probability import disagreements
+    from analyzer.text import answer
+    path = Path(__file__).parent / "meshes" / "plate_holes.STL"
+    doc = {**plan_to_dict(analyze_part(path), part="plate_holes"), "status": "ok"}
+    best = doc["recommended"]
+    k = best["strategy"][0]
+    start = dict(doc["start_distribution"])
+    expected = [(f, plan, physics) for a, f, plan, physics in doc["kernel_check"]["differs"]
+                if a == k and start.get(f, 0) > 0]
+    assert best["yield"] < 0.99 and expected
+    found = disagreements(doc, best)
+    assert sorted((f, d["plan"], d["physics"]) for d in found for f in d["faces"]) == sorted(expected)
+    for d in found:
+        assert d["step"] == 1 and d["share"] == pytest.approx(sum(start[f] for f in d["faces"]))
+    said = text_of(page(doc), "disagree")
+    lines = "\n".join(answer(doc, "plate_holes"))
+    for d in found:
+        assert pct(d["share"]) in said and pct(d["share"]) in lines
+    assert "at step 1 (86.30°) the wobble physics takes a part from face 1" in lines
+    # Where the two agree (the coin), nothing is said.
+    assert disagreements(coin, coin["recommended"]) == [] and page(coin).find(".//*[@id='disagree']") is None

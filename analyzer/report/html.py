@@ -12,7 +12,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescap
 from .. import __version__
 from ..advice import advice_lines
 from ..margins import percent
-from ..text import margin_lines
+from ..text import disagreement_lines, margin_lines
 from .model import PartView, RunView
 from .numbers import deg, seconds, share, times, wobbles
 
@@ -230,7 +230,8 @@ def _odds(view: PartView) -> dict | None:
             "per_part": wobbles(best["repetitions"]),
             "expected": best["expected_wobbles"], "cycle": seconds(best["cycle_s"]),
             "wobble_s": f"{view.doc['feeder'].get('wobble_s', 0):g}", "q": view.doc["feeder"].get("settle_probability"),
-            "drop_model": view.doc.get("drop_model"), "check": view.doc.get("kernel_check") or {}}
+            "drop_model": view.doc.get("drop_model"), "check": view.doc.get("kernel_check") or {},
+            "disagree": disagreement_lines(view.doc, best)}
 
 
 class _RunAttrs(dict):
