@@ -174,10 +174,12 @@ def test_where_the_wobble_physics_and_the_plan_part_ways_the_page_and_plan_say_s
     assert sorted((f, d["plan"], d["physics"]) for d in found for f in d["faces"]) == sorted(expected)
     for d in found:
         assert d["step"] == 1 and d["share"] == pytest.approx(sum(start[f] for f in d["faces"]))
+    from analyzer.report.booklet import _robust_text
     said = text_of(page(doc), "disagree")
     lines = "\n".join(answer(doc, "plate_holes"))
+    booklet = " ".join(_robust_text(view_of(doc)).split())  # the booklet's "how robust and how often" page
     for d in found:
-        assert pct(d["share"]) in said and pct(d["share"]) in lines
+        assert pct(d["share"]) in said and pct(d["share"]) in lines and pct(d["share"]) in booklet
     assert "at step 1 (86.30°) the wobble physics takes a part from face 1" in lines
     # Where the two agree (the coin), nothing is said.
     assert disagreements(coin, coin["recommended"]) == [] and page(coin).find(".//*[@id='disagree']") is None

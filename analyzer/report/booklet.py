@@ -20,7 +20,7 @@ import pikepdf
 from PIL import Image
 
 from ..advice import advice_lines
-from ..text import margin_lines
+from ..text import disagreement_lines, margin_lines
 from .canvas import Canvas
 from .draw import plain
 from .model import PartView, RunView
@@ -341,6 +341,7 @@ def _robust_text(view: PartView) -> str:
         lines += ["", "How often and how long:", *_wrapped(_ends_text(view)),
                   *_wrapped(f"{wobbles(best['repetitions'])} per part ({best['expected_wobbles']:.3g} expected), "
                             f"{seconds(best['cycle_s'])} per part at {_g(doc['feeder'].get('wobble_s'))} s a wobble")]
+        lines += [x for d in disagreement_lines(doc, best) for x in _wrapped(d, "  ! ", "    ")]
     outcomes = doc.get("feasible_outcomes") or []
     if [o["faces"] for o in outcomes] != [o["faces"] for o in doc.get("outcomes", [])]:
         lines += ["", "Within this feeder's limits, the smallest sets of faces it can drive the part to:"]
