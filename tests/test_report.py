@@ -17,7 +17,7 @@ import pikepdf
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_fixtures import ERROR_PART, XSS, Chromium, build_results  # noqa: E402
+from report_fixtures import ERROR_PART, XSS, build_results  # noqa: E402
 
 from analyzer.report import ASSETS, render_reports  # noqa: E402
 from analyzer.report.booklet import PAGES_PER_PART  # noqa: E402
@@ -207,15 +207,6 @@ def test_figures_are_greyscale(results):
     assert len(colours) > 100
     assert all(c[0:2] == c[2:4] == c[4:6] for c in colours), sorted(set(colours))
 
-
-@pytest.fixture(scope="module")
-def chromium(tmp_path_factory):
-    exe = shutil.which("chromium")
-    if exe is None:
-        pytest.skip("chromium is not installed (Debian package 'chromium')")
-    browser = Chromium(exe, tmp_path_factory.mktemp("chromium-profile"))
-    yield browser
-    browser.close()
 
 
 def test_chromium_catches_a_broken_page(chromium, tmp_path):

@@ -15,7 +15,7 @@ import pytest
 import trimesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_fixtures import Chromium, build_results, fixture_parts  # noqa: E402
+from report_fixtures import build_results, fixture_parts  # noqa: E402
 
 import analyzer.report as report  # noqa: E402
 from analyzer import analyze_part  # noqa: E402
@@ -180,15 +180,6 @@ def real_results(tmp_path_factory):
     render_reports(out, jobs=1, pdf="none")
     return out
 
-
-@pytest.fixture(scope="module")
-def chromium(tmp_path_factory):
-    exe = shutil.which("chromium")
-    if exe is None:
-        pytest.skip("chromium is not installed (Debian package 'chromium')")
-    browser = Chromium(exe, tmp_path_factory.mktemp("chromium-profile"))
-    yield browser
-    browser.close()
 
 
 OVERFLOW = """(function () {
