@@ -3,7 +3,7 @@ graph on the resting faces (plain reachability, recurrence by its textbook defin
 and a breadth-first search over beliefs that assumes nothing."""
 from __future__ import annotations
 
-from reference import reach
+from reference import belief_distances, reach
 
 
 class DynamicReference:
@@ -34,15 +34,4 @@ class DynamicReference:
         return belief
 
     def bfs(self, initial, max_states: int = 20000) -> dict:
-        initial = frozenset(initial)
-        dist, frontier = {initial: 0}, [initial]
-        while frontier and len(dist) < max_states:
-            nxt = []
-            for b in frontier:
-                for k in range(1, self.m + 1):
-                    nb = self.wobble(b, k)
-                    if nb not in dist:
-                        dist[nb] = dist[b] + 1
-                        nxt.append(nb)
-            frontier = nxt
-        return dist
+        return belief_distances(initial, self.wobble, range(1, self.m + 1), max_states)

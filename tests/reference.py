@@ -18,6 +18,23 @@ def reach(adj, start) -> set:
     return seen
 
 
+def belief_distances(initial, wobble, actions, max_states: int) -> dict:
+    """Breadth-first over beliefs: every belief ``wobble(belief, k)`` reaches from
+    ``initial`` over the ``actions``, with the fewest wobbles that reach it."""
+    initial = frozenset(initial)
+    dist, frontier = {initial: 0}, [initial]
+    while frontier and len(dist) < max_states:
+        nxt = []
+        for b in frontier:
+            for k in actions:
+                nb = wobble(b, k)
+                if nb not in dist:
+                    dist[nb] = dist[b] + 1
+                    nxt.append(nb)
+        frontier = nxt
+    return dist
+
+
 class Reference:
     def __init__(self, n: int, src, dst, angle, levels):
         self.n = n
@@ -58,20 +75,8 @@ class Reference:
     def bfs(self, initial, max_states: int = 20000, actions=None) -> dict:
         """Every reachable belief with the fewest wobbles that reach it, wobbling at the
         given action indices only (default all)."""
-        initial = frozenset(initial)
-        dist = {initial: 0}
-        frontier = [initial]
         actions = range(1, len(self.levels)) if actions is None else sorted(actions)
-        while frontier and len(dist) < max_states:
-            nxt = []
-            for b in frontier:
-                for k in actions:
-                    nb = self.wobble(b, k)
-                    if nb not in dist:
-                        dist[nb] = dist[b] + 1
-                        nxt.append(nb)
-            frontier = nxt
-        return dist
+        return belief_distances(initial, self.wobble, actions, max_states)
 
 
 def reference_of(plan) -> Reference:
