@@ -34,7 +34,7 @@ import numpy as np
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .hull import Faces
-from .vectors import cross
+from .vectors import cross, unique_rows
 
 #: Edge kinds: the part rolls about it, or the flow crosses it into the region of its
 #: first (PIVOT_0) or second (PIVOT_1) end vertex.
@@ -142,14 +142,16 @@ class GaussMap(ReadOnlyArrays):
             e = self.ring_edge[c0[best]]
             kind = self.kind[e]
             roll = ~hit & (kind == ROLL)
-            out[live[roll]] = self.roll_targets(e[roll], nu[roll])
+            if roll.any():  # (most rounds of a long pivot chain have none)
+                out[live[roll]] = self.roll_targets(e[roll], nu[roll])
             cross_ = ~hit & (kind != ROLL)
             near = self.edge_verts[e, np.maximum(kind - 1, 0)]
             # Leaving through an edge that flows into this region: only roundoff at the
             # corner where the two chains meet; land on the lower corner face.
             back = cross_ & (near == r)
-            i, j = self.edge_faces[e[back], 0], self.edge_faces[e[back], 1]
-            out[live[back]] = np.where(self.height[i] <= self.height[j], i, j)
+            if back.any():
+                i, j = self.edge_faces[e[back], 0], self.edge_faces[e[back], 1]
+                out[live[back]] = np.where(self.height[i] <= self.height[j], i, j)
             go = cross_ & ~back
             a[live[go]] = near[go]
             u[live[go]] = nu[go]
@@ -165,7 +167,7 @@ def gauss_map(faces: Faces, com: np.ndarray) -> GaussMap:
     """The vertex regions of the hull and the flow's data for a COM strictly inside it."""
     com = np.asarray(com, dtype=np.float64)
     ends = faces.edge_ends.reshape(-1, 3)
-    vertices, inv = np.unique(ends, axis=0, return_inverse=True)
+    vertices, inv = unique_rows(ends)
     ev = inv.reshape(-1, 2).astype(np.int64)
     fi, fj = faces.edges[:, 0].astype(np.int64), faces.edges[:, 1].astype(np.int64)
     height = -(faces.normals @ com + faces.offsets)

@@ -28,6 +28,7 @@ from .probability import document_fields, face_fields, face_columns, pose_drop, 
 from .recommend import recommended
 from .strategy import Strategy
 from .symmetry import rotation_axes
+from .vectors import unique_rows
 
 SCHEMA_VERSION = 1
 #: Parts with more hull faces get the columns instead of the record lists (docs/catalog.md).
@@ -286,7 +287,7 @@ def _face_table(plan: PartPlan, dec: int, orientable: set) -> dict:
     them, counter-clockwise seen from outside (``corners``)."""
     f, t, P = plan.faces, plan.transitions, plan.poses
     polys = np.concatenate(f.polygons)
-    points, index = np.unique(polys, axis=0, return_inverse=True)
+    points, index = unique_rows(polys)
     cuts = np.cumsum([len(p) for p in f.polygons])[:-1]
     return {
         "normal": [_vec(v) for v in f.normals],

@@ -17,3 +17,17 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The dot products of corresponding rows."""
     return np.einsum("ij,ij->i", a, b)
+
+
+def unique_rows(a: np.ndarray) -> tuple:
+    """(the distinct rows of a (k, d) array in lexicographic order, the index of each row's
+    distinct row): ``np.unique(a, axis=0, return_inverse=True)``'s result, several times
+    faster (numpy sorts rows as structured records)."""
+    a = np.asarray(a)
+    order = np.lexsort(a.T[::-1])
+    s = a[order]
+    new = np.ones(len(s), dtype=bool)
+    new[1:] = np.any(s[1:] != s[:-1], axis=1)
+    inverse = np.empty(len(s), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    return s[new], inverse
