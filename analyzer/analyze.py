@@ -6,6 +6,7 @@ radians inside.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -313,7 +314,10 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     wobbling = None
     if graphs is None:
         try:
-            wobbling = Wobbling(faces, trans, c, feeder)
+            # Planned again with the same centre of mass (another feeder): the same drop
+            # model and kernels.
+            wobbling = _WOBBLINGS[again].for_feeder(feeder) if same and again in _WOBBLINGS \
+                else Wobbling(faces, trans, c, feeder)
             spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
         except GeometryError as exc:
             warnings.append(f"no drop or wobble probabilities: {exc}")
@@ -333,7 +337,7 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
         probabilities = wobbling.probabilities(spectrum, hier, reported,
                                                None if initial is None else planner.decode(init_bits))
 
-    return PartPlan(
+    plan = PartPlan(
         params=params, faces=faces, com=c, com_source=com_source, warnings=tuple(warnings),
         transitions=trans, spectrum=spectrum, hierarchy=hier, initial=planner.decode(init_bits),
         outcomes=tuple(outcomes), orientable=orientable, target=target_result,
@@ -342,6 +346,14 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
         feeder=feeder, feasible_outcomes=feasible_outcomes, poses=poses, margins=margins,
         gyration=J, inertia_source=inertia_source, wobbles=graphs, probabilities=probabilities,
     )
+    if wobbling is not None:
+        _WOBBLINGS[plan] = wobbling
+    return plan
+
+
+#: Each plan's wobbles (kernels by tilt), kept while the plan lives for planning it again
+#: (``Wobbling.for_feeder``); not part of the plan, whose fields are its results.
+_WOBBLINGS: "weakref.WeakKeyDictionary[PartPlan, Wobbling]" = weakref.WeakKeyDictionary()
 
 
 def _dynamic_spectrum(graphs: WobbleGraphs, angle: np.ndarray, max_tilt: float) -> Spectrum:

@@ -19,6 +19,7 @@ Probabilities are (n,) arrays over face ids; radians inside, degrees in the JSON
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -126,6 +127,14 @@ class Wobbling:
         self.landing = tilted_landing(self.settle)
         self.made: dict = {}  # tilt -> (Moves, kernel, its chain among the stable faces)
         self.chosen: dict = {}  # action -> tilt
+
+    def for_feeder(self, feeder: Feeder) -> "Wobbling":
+        """The same part's wobbles for another feeder (advice.py plans a part again with
+        one limit changed): the drop model, the tips and every kernel computed so far
+        shared, since none depends on the feeder; the tilts chosen afresh."""
+        other = copy.copy(self)
+        other.feeder, other.chosen = feeder, {}
+        return other
 
     def _make(self, tilts) -> None:
         new = sorted(set(tilts) - set(self.made))
