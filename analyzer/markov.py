@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix, identity
+from scipy.sparse import _sparsetools, csr_matrix, identity
 from scipy.sparse.linalg import spsolve
 
 from .digraph import strong_components
@@ -215,11 +215,21 @@ def _power_apply(m, v: np.ndarray, n: int) -> np.ndarray:
 
 
 def _stepper(m, rows: bool):
-    """One product: v -> v m (rows) or m v (columns); a sparse m transposed once."""
+    """One product: v -> v m (rows) or m v (columns); a sparse m transposed once.  The
+    sparse product is scipy's own kernel (``csr_matvec``, what ``csr_matrix @ vector``
+    runs, so the same sums in the same order) called directly: a slow chain takes
+    thousands of products, and scipy's dispatch around each costs more than the product."""
     if isinstance(m, np.ndarray):
         return (lambda x: x @ m) if rows else (lambda x: m @ x)
-    mt = m.T.tocsr() if rows else m
-    return lambda x: mt @ x
+    mt = m.T.tocsr() if rows else m.tocsr()
+    size, indptr, indices, data = mt.shape[0], mt.indptr, mt.indices, mt.data
+    matvec = _sparsetools.csr_matvec
+
+    def step(x):
+        out = np.zeros(size)
+        matvec(size, size, indptr, indices, data, x, out)
+        return out
+    return step
 
 
 def _solve(qm) -> np.ndarray:

@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_matrix
 
 from analyzer import analyze_part
-from analyzer.markov import after, recurrent, settling, worst
+from analyzer.markov import _stepper, after, recurrent, settling, worst
 from analyzer.shapes import random_polytope
 from parts import UNLIMITED
 
@@ -118,3 +118,13 @@ def test_exact_expected_wobbles_match_sampled_chains():
         assert np.all(np.abs(ends / runs - s.after) <= 4 * sig)
         break
     assert found
+
+
+def test_sparse_step_is_scipys_product():
+    """The sparse chains' product calls scipy's kernel directly: bit for bit what
+    ``csr_matrix @ vector`` gives, both ways round."""
+    rng = np.random.default_rng(7)
+    dense = rng.random((60, 60)) * (rng.random((60, 60)) < 0.1)
+    m, v = csr_matrix(dense), rng.random(60)
+    assert np.array_equal(_stepper(m, rows=True)(v), m.T.tocsr() @ v)
+    assert np.array_equal(_stepper(m, rows=False)(v), m @ v)
