@@ -337,21 +337,24 @@ class _QuasiStatic:
         cols = [np.concatenate(c) for c in zip(*blocks)]
         order = np.argsort(cols[6], kind="stable")
         self.now = tuple(c[order] for c in cols)
-        self.ptr = {"now": np.searchsorted(self.now[6], np.arange(n + 1))}
-        for key, cols in self.edges.items():
-            self.ptr[key] = np.searchsorted(cols[6], np.arange(n + 1))
+        # Per kind of row: each face's first row and row count, and the sectors widened by
+        # _SECTOR_MARGIN (``_pairs``), found once for every round.
+        self.sectors = {}
+        for key, cols in (("now", self.now), *self.edges.items()):
+            ptr = np.searchsorted(cols[6], np.arange(n + 1))
+            self.sectors[key] = (ptr[:-1], np.diff(ptr), np.mod(cols[0] - _SECTOR_MARGIN, TWO_PI),
+                                 cols[1] + 2 * _SECTOR_MARGIN)
 
     def _pairs(self, items: _Items, key: str):
         """Every item against every edge of its face of one kind whose sector its arc meets
         (widened by ``_SECTOR_MARGIN``): (item index, edge row).  The others cannot move
         it: every arc a pair cuts lies inside the edge's sector, so their overlap with the
         item is exactly 0, and ``_cut`` leaves them out."""
-        ptr = self.ptr[key]
-        count = ptr[items.face + 1] - ptr[items.face]
+        first, count, wide_start, wide_width = self.sectors[key]
+        count = count[items.face]
         item = np.repeat(np.arange(len(items)), count)
-        row = ptr[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
-        cols = self.now if key == "now" else self.edges[key]
-        c, v = np.mod(cols[0][row] - _SECTOR_MARGIN, TWO_PI), cols[1][row] + 2 * _SECTOR_MARGIN
+        row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
+        c, v = wide_start[row], wide_width[row]
         a, w = items.start[item], items.width[item]
         meet = (np.mod(c - a, TWO_PI) < w) | (np.mod(a - c, TWO_PI) < v)
         return item[meet], row[meet]
@@ -360,26 +363,27 @@ class _QuasiStatic:
         """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item): the
         pieces crossing into dst (reaching it at tan tau = k / cos(psi - a) in the current
         frame) and the pieces left over."""
-        rel, size = _overlap(items.start[item], items.width[item], c, v)
-        moves = size > NEGLIGIBLE
-        item, rel, size, dst, gain, k, a = (x[moves] for x in (item, rel, size, dst, gain, k, a))
-        crossed = _Items(items.origin[item], dst, np.mod(items.start[item] + rel + gain, TWO_PI), size, k,
-                         np.mod(a + gain, TWO_PI), items.top[item], np.column_stack([items.path[item], items.face[item]]))
+        start = items.start[item]
+        rel, size = _overlap(start, items.width[item], c, v)
+        moves = np.flatnonzero(size > NEGLIGIBLE)
+        item, start, rel, size, dst, gain, k, a = (x[moves] for x in (item, start, rel, size, dst, gain, k, a))
+        crossed = _Items(items.origin[item], dst, np.mod(start + rel + gain, TWO_PI), size, k,
+                         np.mod(a + gain, TWO_PI), items.top[item],
+                         np.concatenate([items.path[item], items.face[item][:, None]], axis=1))
+        # Per item the gaps between its pieces in order along its arc, from 0 to its width:
+        # item i's count_i + 1 gaps come after those of the items before it, so the p-th
+        # piece (sorted) ends gap p + item[p] and starts the next one.
         order = np.lexsort((rel, item))
         item, rel, size = item[order], rel[order], size[order]
-        count = np.bincount(item, minlength=len(items))
-        base = np.cumsum(count) - count
-        owner = np.repeat(np.arange(len(items)), count + 1)
-        j = np.arange(len(owner)) - np.repeat(np.cumsum(count + 1) - (count + 1), count + 1)
-        if len(rel):
-            last = len(rel) - 1
-            g0 = np.where(j > 0, (rel + size)[np.clip(base[owner] + j - 1, 0, last)], 0.0)
-            g1 = np.where(j < count[owner], rel[np.clip(base[owner] + j, 0, last)], items.width[owner])
-        else:
-            g0, g1 = np.zeros(len(owner)), items.width[owner]
-        keep = g1 - g0 > NEGLIGIBLE
+        owner = np.repeat(np.arange(len(items)), np.bincount(item, minlength=len(items)) + 1)
+        at = np.arange(len(item)) + item
+        g0, g1 = np.zeros(len(owner)), items.width[owner]
+        g0[at + 1] = rel + size
+        g1[at] = rel
+        gap = g1 - g0
+        keep = gap > NEGLIGIBLE
         o = owner[keep]
-        left = _Items(items.origin[o], items.face[o], np.mod(items.start[o] + g0[keep], TWO_PI), (g1 - g0)[keep],
+        left = _Items(items.origin[o], items.face[o], np.mod(items.start[o] + g0[keep], TWO_PI), gap[keep],
                       items.k[o], items.a[o], items.top[o], items.path[o])
         return crossed, left
 
@@ -397,9 +401,10 @@ class _QuasiStatic:
         y = sg * (k * np.sin(ph) - te * np.sin(a))
         hs, hw = _half_circle(x, y)
         always = sg == 0
-        hs, hw = np.where(always, c[row], hs), np.where(always, v[row], hw)
-        rel, size = _overlap(c[row], v[row], hs, hw)
-        return self._cut(items, item, np.mod(c[row] + rel, TWO_PI), size, dst[row], gain[row], k, a)
+        c, v = c[row], v[row]
+        hs, hw = np.where(always, c, hs), np.where(always, v, hw)
+        rel, size = _overlap(c, v, hs, hw)
+        return self._cut(items, item, np.mod(c + rel, TWO_PI), size, dst[row], gain[row], k, a)
 
     def _rising_rest(self, items: _Items) -> tuple:
         """At rest while the tilt rises to the top: tips across the exits the ray reaches
@@ -438,8 +443,9 @@ class _QuasiStatic:
             while len(items):
                 rounds += 1
                 seen = (items.path == items.face[:, None]).any(axis=1)
-                far = ~seen & ((items.path >= 0).sum(axis=1) >= MAX_ROLL)
-                if far.any():
+                # (paths shorter than MAX_ROLL columns cannot hold MAX_ROLL tips)
+                far = ~seen & ((items.path >= 0).sum(axis=1) >= MAX_ROLL) if items.path.shape[1] >= MAX_ROLL else None
+                if far is not None and far.any():
                     rows = np.flatnonzero(far)
                     if phase == "rising":
                         # Still rolling after MAX_ROLL tips: a part rolling down like a ball
@@ -469,7 +475,9 @@ class _QuasiStatic:
                         emit(items.origin[rows], self.settle[items.face[rows]], items.width[rows])
                     items = items.take(~seen)
                 moving = items.k >= 0
-                if moving.any():
+                if moving.all():  # (as below, without copying the items)
+                    crossed, rest = self._at_once(items)
+                elif moving.any():
                     crossed, rest = self._at_once(items.take(moving))
                     rest = _Items.join(rest, items.take(~moving))
                 else:  # (no immediate move to look for: all at rest)
@@ -502,9 +510,10 @@ class _QuasiStatic:
 
 def _stack_paths(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Rows of two path arrays of possibly different lengths (padded with -1)."""
-    width = max(a.shape[1], b.shape[1])
-    pad = lambda x: np.hstack([x, np.full((len(x), width - x.shape[1]), -1, dtype=np.int64)])
-    return np.vstack([pad(a), pad(b)]).astype(np.int64)
+    out = np.full((len(a) + len(b), max(a.shape[1], b.shape[1])), -1, dtype=np.int64)
+    out[:len(a), :a.shape[1]] = a
+    out[len(a):, :b.shape[1]] = b
+    return out
 
 
 @dataclass(frozen=True, eq=False)
