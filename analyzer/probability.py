@@ -226,13 +226,17 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
             outside.append((0, f, to))
         if graph != 1 << to:
             differs.append((0, f, tuple(from_bits(graph)), (to,)))
-    level = dict(zip(zip(src.tolist(), dst.tolist()), lv.tolist()))
+    # The level of each move's first tip (src, tip), looked up among the transitions
+    # (src, dst), each ordered pair once.
+    key = src.astype(np.int64) * n + dst
+    by_key = np.argsort(key)
     for k, (m, _, chain) in sorted(wobbles.items()):
         reach = _reach_bits(n, src[lv <= k], dst[lv <= k])
-        for a, d, g in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist()):
+        first = lv[by_key[np.searchsorted(key[by_key], m.src.astype(np.int64) * n + m.tip)]]
+        for a, d, g, in_graph in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist(), (first <= k).tolist()):
             # Back where it started (a wobble that did not move it), or the first tip an
             # edge of G_k and the rest a path of G_k.
-            if g != a and (level[a, d] > k or not reach[d] >> g & 1):
+            if g != a and (not in_graph or not reach[d] >> g & 1):
                 outside.append((k, a, g))
         physics = _absorbing(chain)
         kept = to_bits(hierarchy.recurrent_at(k)) & resting
