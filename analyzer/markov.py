@@ -123,11 +123,18 @@ class Chain:
         """The slowest single start state: N_q and the expected wobbles of the state that
         needs the most (each the maximum over the states).  With ``cap``, N_q is counted up
         to it only (``cap`` means at least that many: cheap for a slow chain)."""
+        return Settling(self.worst_repetitions(q, cap), self.worst_expected())
+
+    def worst_expected(self) -> float:
+        """``worst``'s expected wobbles alone (a solve)."""
+        return 0.0 if self.rec.all() else float(self.solved().max())
+
+    def worst_repetitions(self, q: float, cap: int | None = None) -> int | None:
+        """``worst``'s N_q alone (without the solve its expected wobbles take)."""
         t = ~self.rec
         if not t.any():
-            return Settling(0, 0.0)
-        n, _ = _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)
-        return Settling(n, float(self.solved().max()))
+            return 0
+        return _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)[0]
 
 
 def _support(sub) -> tuple:

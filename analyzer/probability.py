@@ -146,16 +146,22 @@ class Wobbling:
         for k in used:
             moving = stable & ~(hierarchy.recurrent_at(k) & hierarchy.resting)
 
+            # The cost: first the faces the step should move the part off but where, at this
+            # tilt, it can get stuck (recurrent in the chain); then the slowest start's
+            # wobbles to settle, counted up to one past the feeder's limit (beyond, every
+            # tilt is slow to settle), then its expected wobbles (to 1e-9: equal costs must
+            # tie, not go by roundoff).  Those take a solve per chain and decide only
+            # between tilts tied at the least (stuck, wobbles), so only those get them.
+            chains = {t: self.made[t][2] for t in tilt_candidates(*span[k], feeder.max_tilt, accuracy)}
+            counts = {t: (int((c.recurrent_states() & moving).sum()),
+                          c.worst_repetitions(q, cap=feeder.max_repetitions + 1)) for t, c in chains.items()}
+            least = min(counts.values())
+            tied = sum(c == least for c in counts.values()) > 1
+
             def cost(tilt):
-                # First the faces the step should move the part off but where, at this tilt,
-                # it can get stuck (recurrent in the chain); then the slowest start's wobbles
-                # to settle, counted up to one past the feeder's limit (beyond, every tilt is
-                # slow to settle), then its expected wobbles (to 1e-9: equal costs must tie,
-                # not go by roundoff).
-                chain = self.made[tilt][2]
-                stuck = int((chain.recurrent_states() & moving).sum())
-                w = chain.worst(q, cap=feeder.max_repetitions + 1)
-                return (stuck, w.repetitions, round(w.expected, 9))
+                if tied and counts[tilt] == least:
+                    return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
+                return counts[tilt] + (0.0,)  # (not the least: the expected wobbles cannot decide)
             self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost)
         return with_tilts(spectrum, self.chosen)
 
