@@ -157,10 +157,10 @@ def test_components_match_the_coo_route(seed):
 def _all_pairs(self, items, key):
     """Every item against every edge of its face of one kind (the pairs the quasi-static
     wobble looked at before it left out the edges whose sector an item's arc misses)."""
-    ptr = self.ptr[key]
-    count = ptr[items.face + 1] - ptr[items.face]
+    first, count = self.sectors[key][:2]
+    count = count[items.face]
     item = np.repeat(np.arange(len(items)), count)
-    row = ptr[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
+    row = first[items.face][item] + np.arange(len(item)) - np.repeat(np.cumsum(count) - count, count)
     return item, row
 
 
