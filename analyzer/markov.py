@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix, identity
+from scipy.sparse import _sparsetools, csr_matrix, identity
 from scipy.sparse.linalg import spsolve
 
 from .digraph import strong_components
@@ -123,11 +123,18 @@ class Chain:
         """The slowest single start state: N_q and the expected wobbles of the state that
         needs the most (each the maximum over the states).  With ``cap``, N_q is counted up
         to it only (``cap`` means at least that many: cheap for a slow chain)."""
+        return Settling(self.worst_repetitions(q, cap), self.worst_expected())
+
+    def worst_expected(self) -> float:
+        """``worst``'s expected wobbles alone (a solve)."""
+        return 0.0 if self.rec.all() else float(self.solved().max())
+
+    def worst_repetitions(self, q: float, cap: int | None = None) -> int | None:
+        """``worst``'s N_q alone (without the solve its expected wobbles take)."""
         t = ~self.rec
         if not t.any():
-            return Settling(0, 0.0)
-        n, _ = _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)
-        return Settling(n, float(self.solved().max()))
+            return 0
+        return _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)[0]
 
 
 def _support(sub) -> tuple:
@@ -215,11 +222,21 @@ def _power_apply(m, v: np.ndarray, n: int) -> np.ndarray:
 
 
 def _stepper(m, rows: bool):
-    """One product: v -> v m (rows) or m v (columns); a sparse m transposed once."""
+    """One product: v -> v m (rows) or m v (columns); a sparse m transposed once.  The
+    sparse product is scipy's own kernel (``csr_matvec``, what ``csr_matrix @ vector``
+    runs, so the same sums in the same order) called directly: a slow chain takes
+    thousands of products, and scipy's dispatch around each costs more than the product."""
     if isinstance(m, np.ndarray):
         return (lambda x: x @ m) if rows else (lambda x: m @ x)
-    mt = m.T.tocsr() if rows else m
-    return lambda x: mt @ x
+    mt = m.T.tocsr() if rows else m.tocsr()
+    size, indptr, indices, data = mt.shape[0], mt.indptr, mt.indices, mt.data
+    matvec = _sparsetools.csr_matvec
+
+    def step(x):
+        out = np.zeros(size)
+        matvec(size, size, indptr, indices, data, x, out)
+        return out
+    return step
 
 
 def _solve(qm) -> np.ndarray:

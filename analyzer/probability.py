@@ -155,16 +155,22 @@ class Wobbling:
         for k in used:
             moving = stable & ~(hierarchy.recurrent_at(k) & hierarchy.resting)
 
+            # The cost: first the faces the step should move the part off but where, at this
+            # tilt, it can get stuck (recurrent in the chain); then the slowest start's
+            # wobbles to settle, counted up to one past the feeder's limit (beyond, every
+            # tilt is slow to settle), then its expected wobbles (to 1e-9: equal costs must
+            # tie, not go by roundoff).  Those take a solve per chain and decide only
+            # between tilts tied at the least (stuck, wobbles), so only those get them.
+            chains = {t: self.made[t][2] for t in tilt_candidates(*span[k], feeder.max_tilt, accuracy)}
+            counts = {t: (int((c.recurrent_states() & moving).sum()),
+                          c.worst_repetitions(q, cap=feeder.max_repetitions + 1)) for t, c in chains.items()}
+            least = min(counts.values())
+            tied = sum(c == least for c in counts.values()) > 1
+
             def cost(tilt):
-                # First the faces the step should move the part off but where, at this tilt,
-                # it can get stuck (recurrent in the chain); then the slowest start's wobbles
-                # to settle, counted up to one past the feeder's limit (beyond, every tilt is
-                # slow to settle), then its expected wobbles (to 1e-9: equal costs must tie,
-                # not go by roundoff).
-                chain = self.made[tilt][2]
-                stuck = int((chain.recurrent_states() & moving).sum())
-                w = chain.worst(q, cap=feeder.max_repetitions + 1)
-                return (stuck, w.repetitions, round(w.expected, 9))
+                if tied and counts[tilt] == least:
+                    return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
+                return counts[tilt] + (0.0,)  # (not the least: the expected wobbles cannot decide)
             self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost)
         return with_tilts(spectrum, self.chosen)
 
@@ -235,13 +241,17 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
             outside.append((0, f, to))
         if graph != 1 << to:
             differs.append((0, f, tuple(from_bits(graph)), (to,)))
-    level = dict(zip(zip(src.tolist(), dst.tolist()), lv.tolist()))
+    # The level of each move's first tip (src, tip), looked up among the transitions
+    # (src, dst), each ordered pair once.
+    key = src.astype(np.int64) * n + dst
+    by_key = np.argsort(key)
     for k, (m, _, chain) in sorted(wobbles.items()):
         reach = _reach_bits(n, src[lv <= k], dst[lv <= k])
-        for a, d, g in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist()):
+        first = lv[by_key[np.searchsorted(key[by_key], m.src.astype(np.int64) * n + m.tip)]]
+        for a, d, g, in_graph in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist(), (first <= k).tolist()):
             # Back where it started (a wobble that did not move it), or the first tip an
             # edge of G_k and the rest a path of G_k.
-            if g != a and (level[a, d] > k or not reach[d] >> g & 1):
+            if g != a and (not in_graph or not reach[d] >> g & 1):
                 outside.append((k, a, g))
         physics = _absorbing(chain)
         kept = to_bits(hierarchy.recurrent_at(k)) & resting
