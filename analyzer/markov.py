@@ -23,10 +23,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import _sparsetools, csr_matrix, identity
+from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import spsolve
 
 from .digraph import strong_components
+
+try:  # scipy's private kernel behind ``csr_matrix @ vector`` (see ``_stepper``)
+    from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
+except ImportError:  # a scipy that moved it: its public product, the same sums
+    _csr_matvec = None
 
 #: Wobbles applied one product at a time before squaring takes over.
 SQUARE_FROM = 64
@@ -229,12 +234,13 @@ def _stepper(m, rows: bool):
     if isinstance(m, np.ndarray):
         return (lambda x: x @ m) if rows else (lambda x: m @ x)
     mt = m.T.tocsr() if rows else m.tocsr()
+    if _csr_matvec is None:
+        return lambda x: mt @ x
     size, indptr, indices, data = mt.shape[0], mt.indptr, mt.indices, mt.data
-    matvec = _sparsetools.csr_matvec
 
     def step(x):
         out = np.zeros(size)
-        matvec(size, size, indptr, indices, data, x, out)
+        _csr_matvec(size, size, indptr, indices, data, x, out)
         return out
     return step
 

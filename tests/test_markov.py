@@ -120,9 +120,17 @@ def test_exact_expected_wobbles_match_sampled_chains():
     assert found
 
 
-def test_sparse_step_is_scipys_product():
-    """The sparse chains' product calls scipy's kernel directly: bit for bit what
-    ``csr_matrix @ vector`` gives, both ways round."""
+@pytest.mark.parametrize("kernel", ["scipy's", "none"])
+def test_sparse_step_is_scipys_product(kernel, monkeypatch):
+    """The sparse chains' product calls scipy's kernel directly (or, with a scipy that
+    moved it, the public product): bit for bit what ``csr_matrix @ vector`` gives, both
+    ways round."""
+    import analyzer.markov as markov
+
+    if kernel == "none":
+        monkeypatch.setattr(markov, "_csr_matvec", None)
+    else:
+        assert markov._csr_matvec is not None  # the fast path is the one in use here
     rng = np.random.default_rng(7)
     dense = rng.random((60, 60)) * (rng.random((60, 60)) < 0.1)
     m, v = csr_matrix(dense), rng.random(60)
