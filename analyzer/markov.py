@@ -84,6 +84,9 @@ class Chain:
         self.rows, self.cols, data = _support(self.sub)
         self.label, self.rec = _recurrent(len(self.idx), self.rows, self.cols, data)
         self._block = self._solved = self._steppers = None
+        # Answers already given (a part planned again for another feeder shares its chains,
+        # advice.py, and asks them again): pure functions of the question.
+        self._settled, self._worst = {}, {}
 
     def recurrent_states(self) -> np.ndarray:
         """(n,) the faces of ``states`` in a closed communicating class of the chain."""
@@ -106,6 +109,15 @@ class Chain:
     def settling(self, start: np.ndarray, q: float, at_least: int = 0) -> Settling:
         """How ``start`` (n,) settles (its support among the states), and the distribution
         after N_q wobbles, or ``at_least`` if more."""
+        start = np.asarray(start, dtype=np.float64)
+        key = (start.tobytes(), q, at_least)
+        if key not in self._settled:
+            done = self._settled[key] = self._settling(start, q, at_least)
+            if done.after is not None:
+                done.after.setflags(write=False)  # shared by whoever asks again
+        return self._settled[key]
+
+    def _settling(self, start: np.ndarray, q: float, at_least: int) -> Settling:
         t = ~self.rec
         pi = np.asarray(start, dtype=np.float64)[self.idx]
         full = np.zeros(len(start))
@@ -139,7 +151,9 @@ class Chain:
         t = ~self.rec
         if not t.any():
             return 0
-        return _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)[0]
+        if (q, cap) not in self._worst:
+            self._worst[q, cap] = _first(self.block(), np.ones(int(t.sum())), 1 - q, rows=False, cap=cap)[0]
+        return self._worst[q, cap]
 
 
 def _support(sub) -> tuple:

@@ -136,3 +136,26 @@ def test_sparse_step_is_scipys_product(kernel, monkeypatch):
     m, v = csr_matrix(dense), rng.random(60)
     assert np.array_equal(_stepper(m, rows=True)(v), m.T.tocsr() @ v)
     assert np.array_equal(_stepper(m, rows=False)(v), m @ v)
+
+
+def test_a_chain_answers_a_question_again_from_memory_with_the_same_answer():
+    """A chain remembers its settling and worst-case answers (advice re-plans share the
+    chains and ask again): the same question gets the same (read-only) answer, a fresh
+    chain the same values, another question its own."""
+    from analyzer.markov import Chain
+
+    p = chain([[0.5, 0.3, 0.2], [0.0, 1.0, 0.0], [0.1, 0.0, 0.9]])
+    states = np.array([True, True, True])
+    start = np.array([0.6, 0.0, 0.4])
+    c = Chain(p, states)
+    a = c.settling(start, 0.999, at_least=1)
+    assert c.settling(start.copy(), 0.999, at_least=1) is a
+    fresh = Chain(p, states).settling(start, 0.999, at_least=1)
+    assert (a.repetitions, a.expected) == (fresh.repetitions, fresh.expected)
+    assert np.array_equal(a.after, fresh.after)
+    with pytest.raises(ValueError):
+        a.after[0] = 1.0
+    other = c.settling(start, 0.99, at_least=1)
+    assert other.repetitions < a.repetitions
+    assert c.worst_repetitions(0.999) == Chain(p, states).worst_repetitions(0.999)
+    assert c.worst_repetitions(0.99, cap=3) == 3 < c.worst_repetitions(0.99)
