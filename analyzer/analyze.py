@@ -33,6 +33,7 @@ from .spectrum import Spectrum, angle_spectrum, margin_tilts
 from .strategy import Planner, Strategy
 from .sweep import wobble_table
 from .symmetry import DEFAULT_TOL as SYMMETRY_TOL
+from .threads import one_blas_thread
 from .wobbles import WobbleGraphs, wobble_graphs
 
 #: Transition models: the quasi-static ones of angles.py, and the dynamic one.
@@ -202,7 +203,9 @@ def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initi
     Errors about a file's geometry start with its path.
     """
     try:
-        return _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses, rigid_assembly, inertia)
+        with one_blas_thread():
+            return _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses, rigid_assembly,
+                            inertia)
     except GeometryError as exc:
         if isinstance(mesh_or_path, (str, Path)) and not str(exc).startswith(f"{mesh_or_path}: "):
             raise GeometryError(f"{mesh_or_path}: {exc}") from None
