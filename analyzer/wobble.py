@@ -288,6 +288,11 @@ def _half_circle(x, y):
 #: Radians an edge's sector is widened by when looking for the items that may cross it
 #: (far above the roundoff of the arcs cut from it).
 _SECTOR_MARGIN = 1e-9
+#: Faces with more edges than this are searched by bisection for the edges an item's arc
+#: may meet (``_QuasiStatic._near_pairs``), others pair every item with every edge; and
+#: the bisection's window is widened by this (radians; above the roundoff of f * 4 pi).
+_FEW_EDGES = 16
+_WINDOW_MARGIN = 1e-7
 
 
 class _QuasiStatic:
@@ -339,7 +344,7 @@ class _QuasiStatic:
         self.now = tuple(c[order] for c in cols)
         # Per kind of row: each face's first row and row count, and the sectors widened by
         # _SECTOR_MARGIN (``_pairs``), found once for every round.
-        self.sectors = {}
+        self.sectors, self._sorted = {}, {}
         for key, cols in (("now", self.now), *self.edges.items()):
             ptr = np.searchsorted(cols[6], np.arange(n + 1))
             self.sectors[key] = (ptr[:-1], np.diff(ptr), np.mod(cols[0] - _SECTOR_MARGIN, TWO_PI),
@@ -352,12 +357,48 @@ class _QuasiStatic:
         item is exactly 0, and ``_cut`` leaves them out."""
         first, count, wide_start, wide_width = self.sectors[key]
         count = count[items.face]
-        item = np.repeat(np.arange(len(items)), count)
-        row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
+        if len(count) and count.max() > _FEW_EDGES:
+            item, row = self._near_pairs(items, key)
+        else:
+            item = np.repeat(np.arange(len(items)), count)
+            row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
         c, v = wide_start[row], wide_width[row]
         a, w = items.start[item], items.width[item]
         meet = (np.mod(c - a, TWO_PI) < w) | (np.mod(a - c, TWO_PI) < v)
         return item[meet], row[meet]
+
+    def _near_pairs(self, items: _Items, key: str):
+        """``_pairs``' candidates on faces with many edges (a turned part's end faces have
+        hundreds): per item only the edges whose widened sector starts in (a - V, a + w)
+        around its arc [a, a + w], V the widest sector of its face, found by bisection in
+        each face's sectors sorted by start (twice round the circle, so that the window is
+        one run); every pair whose sectors meet is among them.  In (item, row) order, as
+        ``_pairs`` lists every pair."""
+        if key not in self._sorted:
+            first, count, wide_start, wide_width = self.sectors[key]
+            face = np.repeat(np.arange(len(count)), count)
+            # Face f's sectors at f * 4 pi + start, once more at + 2 pi: ascending per face,
+            # the faces' runs apart.
+            keys = np.concatenate([face * 2 * TWO_PI + wide_start, face * 2 * TWO_PI + wide_start + TWO_PI])
+            order = np.argsort(keys, kind="stable")
+            widest = np.zeros(len(count))
+            np.maximum.at(widest, face, wide_width)
+            self._sorted[key] = (keys[order], np.concatenate([np.arange(len(face))] * 2)[order], widest)
+        keys, rows, widest = self._sorted[key]
+        first, count = self.sectors[key][:2]
+        f, a, w = items.face, items.start, items.width
+        span = widest[f] + w + 2 * _WINDOW_MARGIN
+        whole = span >= TWO_PI  # the window goes round: every edge of the face
+        low = f * 2 * TWO_PI + np.mod(a - widest[f], TWO_PI) - _WINDOW_MARGIN
+        lo = np.searchsorted(keys, low, side="left")
+        hi = np.where(whole, lo, np.searchsorted(keys, low + span, side="right"))
+        lo = np.where(whole, 0, lo)
+        size = np.where(whole, count[f], hi - lo)
+        item = np.repeat(np.arange(len(items)), size)
+        at = np.arange(len(item)) - np.repeat(np.cumsum(size) - size, size)
+        row = np.where(whole[item], first[f][item] + at, rows[np.minimum(lo[item] + at, len(rows) - 1)])
+        order = np.lexsort((row, item))
+        return item[order], row[order]
 
     def _cut(self, items: _Items, item, c, v, dst, gain, k, a) -> tuple:
         """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item): the

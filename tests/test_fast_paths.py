@@ -170,11 +170,19 @@ def _moves(plan, tilts):
 
 
 @pytest.mark.parametrize("part", ["round.stl", "fuze.obj", "idler_riser.STL", "octagonal_pocket.stl"]
-                         + [f"polytope-{seed}" for seed in range(4)])
+                         + [f"polytope-{seed}" for seed in range(4)] + ["cylinder-150", "cylinder-150-off"])
 def test_wobble_sector_filter_matches_every_pair(part, monkeypatch):
     """The quasi-static wobble's moves at tilts across the whole range are the same bit for
-    bit when every (item, edge) pair is looked at."""
-    if part.startswith("polytope"):
+    bit when every (item, edge) pair is looked at (a 150-sided cylinder's end faces are
+    searched by bisection, ``_near_pairs``)."""
+    if part.startswith("cylinder"):
+        import trimesh
+
+        mesh = trimesh.creation.cylinder(radius=1.0, height=1.5, sections=150)
+        com = (0.3, -0.2, 0.4) if part.endswith("off") else None  # off-centre: unstable faces
+        plan = analyze_part(mesh, com=com)
+        assert max(len(p) for p in plan.faces.polygons) > 100
+    elif part.startswith("polytope"):
         rng = np.random.default_rng(int(part.split("-")[1]))
         pts = random_polytope(rng, 30)
         plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])  # off-centre: unstable faces
