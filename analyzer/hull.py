@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components
+from .digraph import components, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 
@@ -101,7 +101,7 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
     if not size > 0:
         raise GeometryError("all vertices coincide")
     centre = (lo + hi) / 2.0
-    unit = np.unique((pts - centre) / size, axis=0)
+    unit, _ = unique_rows((pts - centre) / size)
     options = f"Qt C-{merge_tol:.3g}"
     if coplanar_tol_deg > 0:
         options += f" A-{np.cos(np.radians(coplanar_tol_deg)):.15f}"
@@ -121,8 +121,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     # Triangles of one merged facet carry identical hyperplanes; group by plane and then
     # split any group into connected pieces (parallel far-apart planes cannot coincide,
     # but this keeps the grouping honest).
-    _, plane_id = np.unique(eq, axis=0, return_inverse=True)
-    plane_id = plane_id.ravel()
+    _, plane_id = unique_rows(eq)
     tri = hull.simplices
     nbr = hull.neighbors
     group = _connected_groups(plane_id, nbr)
@@ -178,6 +177,20 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     )
 
 
+def unique_rows(a: np.ndarray) -> tuple:
+    """(rows, inverse): the distinct rows of the 2-D float array ``a`` in lexicographic
+    order and, per row of ``a``, the index of its row there: ``np.unique(a, axis=0,
+    return_inverse=True)`` for finite values, by one lexsort (numpy's sorts a structured
+    view of the rows, several times slower)."""
+    order = np.lexsort(a.T[::-1])
+    s = a[order]
+    first = np.ones(len(s), dtype=bool)
+    first[1:] = np.any(s[1:] != s[:-1], axis=1)
+    inverse = np.empty(len(a), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return s[first], inverse
+
+
 def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     """Label triangles so that two share a label iff they are connected through
     neighbours on the same plane."""
@@ -215,7 +228,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     vertices sorted by their angle about the vertices' mean, in the basis (u, v) of the
     face plane with u = n x (x or y axis) and v = n x u, the angle in (-pi, pi]."""
     n_verts = len(verts)
-    key = np.unique(np.repeat(group, 3) * n_verts + tri.ravel())
+    key = unique_keys(np.repeat(group, 3) * n_verts + tri.ravel())
     face, vid = key // n_verts, key % n_verts
     pts = verts[vid]
     u, v = _plane_basis(normals)
