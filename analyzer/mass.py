@@ -25,16 +25,40 @@ def center_of_mass(mesh: trimesh.Trimesh | None, faces: Faces, com=None) -> tupl
         c = np.asarray(com, dtype=np.float64).reshape(3)
         return c, GIVEN, warnings
     if mesh is not None and mesh.is_watertight and mesh.is_winding_consistent:
-        volume = float(mesh.volume)
-        if abs(volume) > 1e-12 * faces.size**3:
-            c = np.asarray(mesh.center_mass, dtype=np.float64)
-            if np.all(np.isfinite(c)):
-                return c, MESH, warnings
+        volume, c = volume_and_centre(mesh)
+        if abs(volume) > 1e-12 * faces.size**3 and np.all(np.isfinite(c)):
+            return c, MESH, warnings
     reason = "the mesh is not watertight" if mesh is not None and not mesh.is_watertight else (
         "the mesh does not enclose a volume" if mesh is not None else "no mesh, only points"
     )
     warnings.append(f"centre of mass estimated from the convex hull: {reason}")
     return faces.volume_centroid(), HULL, warnings
+
+
+def volume_and_centre(mesh: trimesh.Trimesh) -> tuple[float, np.ndarray]:
+    """``(mesh.volume, mesh.center_mass)``, bit for bit as trimesh computes them
+    (``trimesh.triangles.mass_properties``: the same operations in the same order), but
+    only the volume integral and its first moments, none of the second moments of the
+    inertia tensor, and without trimesh's caches (the triangles and their cross products
+    are not kept).  A mesh whose centre of mass was set by hand gives that one."""
+    if mesh._data.data.get("center_mass") is not None:  # what mass_properties reads
+        return float(mesh.volume), np.asarray(mesh.center_mass, dtype=np.float64)
+    tri = mesh.vertices.view(np.ndarray)[mesh.faces.view(np.ndarray)]
+    crosses = trimesh.triangles.cross(tri)
+    # trimesh's offset against cancellation: the box centre of a sample of triangles
+    sample = tri[:: len(tri) // 10 + 1].reshape((-1, 3))
+    offset = (sample.min(axis=0) + sample.max(axis=0)) / 2.0
+    tri = tri - offset
+    t0, t1, t2 = tri[:, 0, :], tri[:, 1, :], tri[:, 2, :]
+    f1 = t0 + t1 + t2
+    f2 = t0 ** 2 + t1 ** 2 + t0 * t1 + t2 * f1
+    integral = np.zeros((4, len(f1)))  # rows 0-3 of trimesh's ten, each summed alike
+    integral[0] = crosses[:, 0] * f1[:, 0]
+    integral[1:4] = (crosses * f2).T
+    integrated = integral.sum(axis=1) / np.array([6, 24, 24, 24], dtype=np.float64)
+    volume = integrated[0]
+    with np.errstate(divide="ignore", invalid="ignore"):  # no volume: the caller falls back
+        return float(volume), integrated[1:4] / volume + offset
 
 
 def gyration(mesh: trimesh.Trimesh | None, faces: Faces, inertia=None) -> tuple[np.ndarray, str]:

@@ -1,0 +1,87 @@
+"""The loader's, hull's and centre of mass's shortcuts against what they stand for:
+numpy's ``np.unique`` (digraph.unique_keys, hull.unique_rows), trimesh's own watertight and
+winding checks (the answers meshio.load_mesh leaves in the mesh's cache) and trimesh's
+volume and centre of mass (mass.volume_and_centre).  Equal bit for bit: every part
+document must stay byte-identical."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from analyzer.digraph import unique_keys
+from analyzer.hull import unique_rows
+from analyzer.mass import volume_and_centre
+from analyzer.meshio import load_mesh
+from badfiles import box_triangles, l_bracket_triangles, write_binary_stl, write_obj
+
+MESHES = Path(__file__).parent / "meshes"
+REAL = sorted(p for p in MESHES.iterdir() if p.suffix.lower() in (".stl", ".obj") and p.stat().st_size > 100)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_unique_keys_match_numpy(seed):
+    rng = np.random.default_rng(seed)
+    keys = rng.integers(-50, 50 if seed % 2 else 5000, size=rng.integers(0, 3000))
+    out = unique_keys(keys)
+    assert out.dtype == np.unique(keys).dtype and np.array_equal(out, np.unique(keys))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_unique_rows_match_numpy(seed):
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(-3, 3, size=(rng.integers(1, 400), 1 + seed % 4)) * [1.0, 0.5, 1e-17, 3.0][seed % 4]
+    out, inverse = unique_rows(rows)
+    ref, ref_inverse = np.unique(rows, axis=0, return_inverse=True)
+    assert np.array_equal(out, ref) and np.array_equal(inverse, ref_inverse.ravel())
+
+
+def _files(folder: Path) -> list:
+    """Closed, open, re-wound, inside-out and several-body meshes (as files to load)."""
+    box = box_triangles()
+    flipped = box.copy()
+    flipped[[0, 5]] = flipped[[0, 5]][:, ::-1]  # two triangles wound against their neighbours
+    far = box_triangles((3.0, 1.0, 2.0)) + [10.0, 0.0, 0.0]
+    inner = box_triangles((0.5, 0.5, 0.5))[:, ::-1]  # a cavity, wound inwards
+    solid = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    out = [write_binary_stl(folder / "box.stl", box),
+           write_binary_stl(folder / "open.stl", box[1:]),
+           write_binary_stl(folder / "flipped.stl", flipped),
+           write_binary_stl(folder / "inside_out.stl", box[:, ::-1]),
+           write_binary_stl(folder / "two.stl", np.concatenate([box, box + 0.25])),
+           write_binary_stl(folder / "apart.stl", np.concatenate([box, far])),
+           write_binary_stl(folder / "cavity.stl", np.concatenate([box, inner])),
+           write_binary_stl(folder / "bracket.stl", l_bracket_triangles()),
+           write_obj(folder / "box.obj", solid.vertices, solid.faces)]
+    return out
+
+
+def _loaded(folder: Path) -> list:
+    meshes = []
+    for path in _files(folder) + REAL:
+        try:
+            meshes.append(load_mesh(path, rigid_assembly=True))
+        except Exception:  # a refused file has no mesh to compare
+            continue
+    return meshes
+
+
+def test_the_loaders_watertight_answers_are_trimeshs(tmp_path):
+    meshes = _loaded(tmp_path)
+    assert len(meshes) >= len(REAL) + 5
+    for mesh in meshes:
+        fresh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        assert mesh.is_watertight == fresh.is_watertight
+        assert mesh.is_winding_consistent == fresh.is_winding_consistent
+
+
+def test_volume_and_centre_are_trimeshs_bit_for_bit(tmp_path):
+    meshes = _loaded(tmp_path)
+    moved = [trimesh.Trimesh(m.vertices * 1e3 + [1e6, -2e5, 7.0], m.faces, process=False) for m in meshes[:4]]
+    for mesh in meshes + moved:
+        fresh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        volume, centre = volume_and_centre(mesh)
+        assert volume == fresh.volume and np.array_equal(centre, fresh.center_mass)
+    given = trimesh.Trimesh(meshes[0].vertices, meshes[0].faces, process=False)
+    given.center_mass = [1.0, 2.0, 3.0]
+    assert np.array_equal(volume_and_centre(given)[1], [1.0, 2.0, 3.0])
