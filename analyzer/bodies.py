@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components
+from .digraph import components, unique_keys
 
 #: Bodies whose convex hulls are closer than this fraction of the part's bounding-box
 #: diagonal touch (float32 exports move shared surfaces apart by about 1e-7).
@@ -146,7 +146,7 @@ def check_bodies(vertices: np.ndarray, faces: np.ndarray, count: int, label: np.
     order = np.argsort(label, kind="stable")
     cuts = np.searchsorted(label[order], np.arange(count + 1))
     tris = [order[cuts[k]:cuts[k + 1]] for k in range(count)]
-    points = [vertices[np.unique(faces[t])] for t in tris]
+    points = [vertices[unique_keys(faces[t])] for t in tris]
     # A shell wound inwards inside a body's hull is its cavity; elsewhere it is inside out.
     hulls = {}
     cavity = np.zeros(count, dtype=bool)

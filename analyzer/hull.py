@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components, unique_keys
+from .digraph import strong_components, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
+from .vectors import cross as _rows_cross
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
 #: integrates fourth powers of the coordinates, which overflow float64 beyond about 1e76.
@@ -129,7 +130,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 
     verts = hull.points * size + centre
     a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
-    cross = np.cross(b - a, c - a)
+    cross = _rows_cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
     tri_area = 0.5 * np.linalg.norm(cross, axis=1)
     # A face's normal is its vector area's direction, and its plane the one through its
@@ -198,7 +199,10 @@ def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     src = np.repeat(np.arange(n), 3)
     dst = nbr.ravel()
     same = plane_id[src] == plane_id[dst]
-    _, labels = components(n, src[same], dst[same])
+    # Neighbourhood is mutual (t's neighbour u has t among its own), so the edges come in
+    # both directions and the strong components are the connected ones, without scipy's
+    # undirected search transposing the matrix first.
+    _, labels = strong_components(n, src[same], dst[same])
     # Relabel by first occurrence so labels are deterministic.
     _, first = np.unique(labels, return_index=True)
     remap = np.empty(labels.max() + 1, dtype=np.int64)
@@ -214,7 +218,7 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     keys = np.stack([codes // width, codes % width], axis=1)
     inv = np.concatenate([inv.ravel(), inv.ravel()])
     pts = np.concatenate([pa, pb])
-    direction = np.cross(normals[keys[:, 0]], normals[keys[:, 1]])
+    direction = _rows_cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
     order = np.lexsort((t, inv))
     starts = np.searchsorted(inv[order], np.arange(len(keys)))
@@ -270,9 +274,9 @@ def _cross(a, b) -> np.ndarray:
 
 def _plane_basis(normals):
     axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    u = np.cross(normals, axis)
+    u = _rows_cross(normals, axis)
     u /= np.linalg.norm(u, axis=1)[:, None]
-    return u, np.cross(normals, u)
+    return u, _rows_cross(normals, u)
 
 
 def _face_order(areas: np.ndarray, normals: np.ndarray) -> np.ndarray:
