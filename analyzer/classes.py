@@ -33,6 +33,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
+from .digraph import strong_components
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -176,8 +177,7 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
         keys, inv = np.unique(np.concatenate([ka, kb]), return_inverse=True)
         iu, iv = inv[:len(ka)], inv[len(ka):]
         nv = len(keys)
-        graph = csr_matrix((np.ones(int(present.sum()), dtype=np.int8), (iu[present], iv[present])), shape=(nv, nv))
-        n_comp, label = connected_components(graph, directed=True, connection="strong")
+        n_comp, label = strong_components(nv, iu[present], iv[present])
         # The components at the midpoint, named by their smallest representative.
         comp_rep = np.full(n_comp, n, dtype=np.int64)
         np.minimum.at(comp_rep, label, keys % n)

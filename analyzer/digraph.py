@@ -19,13 +19,13 @@ from scipy.sparse.csgraph import connected_components
 def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the digraph on
     vertices 0..n-1 with edges src[e] -> dst[e]."""
-    return connected_components(_csr(n, src, dst), directed=True, connection="strong")
+    return connected_components(adjacency(n, src, dst), directed=True, connection="strong")
 
 
 def components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the undirected graph
     on vertices 0..n-1 with edges {src[e], dst[e]}; labels numbered by smallest vertex."""
-    return connected_components(_csr(n, src, dst), directed=False)
+    return connected_components(adjacency(n, src, dst), directed=False)
 
 
 def unique_keys(keys) -> np.ndarray:
@@ -36,8 +36,9 @@ def unique_keys(keys) -> np.ndarray:
     return key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
 
 
-def _csr(n: int, src, dst) -> csr_array:
-    """The adjacency matrix in canonical form: edges sorted by (src, dst), each once."""
+def adjacency(n: int, src, dst) -> csr_array:
+    """The adjacency matrix (float64 ones) in canonical form: edges sorted by (src, dst),
+    each once; also what scipy's other graph searches read fastest."""
     key = unique_keys(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
     src, dst = np.divmod(key, n) if n else (key, key)
     indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)

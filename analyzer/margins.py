@@ -40,14 +40,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 from scipy.spatial.distance import cdist
 
 from .angles import Transitions, edge_geometry
 from .classes import ClassHierarchy, Projector
 from .cover import SetCover, from_bits, to_bits
-from .hull import Faces
+from .digraph import adjacency
+from .hull import Faces, unique_rows
 from .spectrum import Spectrum
 
 #: The COM tolerance when the catalog does not set one: 1 % of the part's size (its
@@ -94,7 +94,7 @@ def part_size(faces: Faces) -> float:
     """The part's diameter: the largest distance between two of its points (mesh units).
     Unlike the bounding-box diagonal it does not change when the part is turned, so a
     relative margin or tolerance does not either."""
-    pts = np.unique(np.concatenate(faces.polygons), axis=0)
+    pts, _ = unique_rows(np.concatenate(faces.polygons))
     a = pts[np.argmax(np.linalg.norm(pts - pts[0], axis=1))]
     b = pts[np.argmax(np.linalg.norm(pts - a, axis=1))]
     lower = float(np.linalg.norm(a - b))
@@ -344,8 +344,8 @@ class MarginCalculator:
             start = np.asarray(from_bits(belief), dtype=np.int64)
             rows = np.concatenate([t.src[sel], np.full(len(start), self.n)])
             cols = np.concatenate([t.dst[sel], start])
-            graph = csr_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(self.n + 1, self.n + 1))
-            found = breadth_first_order(graph, self.n, directed=True, return_predecessors=False)
+            found = breadth_first_order(adjacency(self.n + 1, rows, cols), self.n, directed=True,
+                                        return_predecessors=False)
             mask = np.zeros(self.n + 1, dtype=bool)
             mask[found] = True
             self._reach[key] = mask[:self.n]
