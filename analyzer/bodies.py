@@ -23,7 +23,8 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components, unique_keys
+from .digraph import strong_components, unique_keys
+from .vectors import cross
 
 #: Bodies whose convex hulls are closer than this fraction of the part's bounding-box
 #: diagonal touch (float32 exports move shared surfaces apart by about 1e-7).
@@ -36,7 +37,9 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     """(count, label per triangle) of the vertex-connected pieces, numbered by first
     triangle."""
     a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-    _, vlabel = components(n_vertices, np.r_[a, b], np.r_[b, c])
+    # Each triangle's edges a -> b -> c -> a are a cycle, so the strong components of them
+    # all are the connected pieces (scipy's undirected search would transpose first).
+    _, vlabel = strong_components(n_vertices, np.concatenate([a, b, c]), np.concatenate([b, c, a]))
     tlabel = vlabel[a]
     _, first, inverse = np.unique(tlabel, return_index=True, return_inverse=True)
     rank = np.empty(len(first), dtype=np.int64)
@@ -47,7 +50,7 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
 def signed_volumes(faces: np.ndarray, vertices: np.ndarray, label: np.ndarray, count: int) -> np.ndarray:
     """Signed volume enclosed by each piece's triangles (positive if wound outwards)."""
     p = vertices - vertices.mean(axis=0)
-    triple = np.einsum("ij,ij->i", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))
+    triple = np.einsum("ij,ij->i", p[faces[:, 0]], cross(p[faces[:, 1]], p[faces[:, 2]]))
     return np.bincount(label, triple, minlength=count) / 6.0
 
 

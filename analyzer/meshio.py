@@ -43,6 +43,7 @@ from .bodies import body_labels, check_bodies
 from .digraph import components
 from .errors import GeometryError, MeshError
 from .hull import MAX_COORD
+from .vectors import cross
 
 #: Refuse meshes with more triangles than this unless the caller raises the limit.
 MAX_TRIANGLES = 5_000_000
@@ -372,7 +373,7 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
         values, inverse = np.unique(vertices[:, k], return_inverse=True)
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
-        starts = np.flatnonzero(np.r_[True, np.diff(chain[nearest_zero]) > 0])
+        starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
         rep = values[nearest_zero[starts]]
         out[:, k] = rep[chain][inverse.ravel()]
     return out
@@ -412,7 +413,7 @@ _INSIDE_OUT = "every triangle was wound inwards; read them reversed"
 
 def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
     p = vertices - vertices.mean(axis=0)
-    return float(np.einsum("ij,ij->", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))) / 6.0
+    return float(np.einsum("ij,ij->", p[faces[:, 0]], cross(p[faces[:, 1]], p[faces[:, 2]]))) / 6.0
 
 
 def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
