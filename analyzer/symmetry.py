@@ -134,6 +134,7 @@ class _Geometry:
         self.probe = np.argsort(-self.areas, kind="stable")[:8]
         order = np.argsort(self.height, kind="stable")
         self._by_height, self._sorted_h = order, self.height[order]
+        self._checked: dict = {}  # permutation bytes -> (map, error): ``checked``
 
     def look_alikes(self, i: int) -> np.ndarray:
         """Faces that could be face i's image: the same distance from c, about the same
@@ -224,6 +225,24 @@ class _Geometry:
         flip[..., 2] = np.sign(np.linalg.det(v @ ut)) * (1 if proper else -1)
         return (v * flip[..., None, :]) @ ut
 
+    def checked(self, keys: list, perms: list) -> tuple:
+        """(maps, errors): ``fit`` and ``error`` of the proper rotations for permutations
+        ``perms`` (their bytes ``keys``), each fitted once per search: the closure of a
+        generator that failed is met again with the next candidate (a cube-shaped hull
+        whose centre of mass allows only four rotations tries the 24-element closure four
+        times).  A map comes out with the same bits in any batch."""
+        todo = [i for i, key in enumerate(keys) if key not in self._checked]
+        if todo:
+            batch = np.array([perms[i] for i in todo])
+            rots = self.fit(batch)
+            self._checked.update(zip((keys[i] for i in todo), zip(rots, self.error(rots, batch))))
+        found = [self._checked[key] for key in keys]
+        return [r for r, _ in found], np.array([e for _, e in found])
+
+    def failed(self, key: bytes) -> bool:
+        """Whether the permutation with these bytes was ``checked`` and is no symmetry."""
+        return key in self._checked and self._checked[key][1] > self.length
+
     def error(self, rots: np.ndarray, perms: np.ndarray) -> np.ndarray:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
@@ -250,7 +269,7 @@ class _Geometry:
                 idx = np.argmin(dist, axis=1)[:, None]  # the first nearest, as a stable sort's
             else:
                 idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
-            return np.take_along_axis(dist, idx, axis=1), idx
+            return dist[np.arange(len(dist))[:, None], idx], idx
         dist, idx = self.tree.query(moved, k=k)
         return dist.reshape(len(moved), k), idx.reshape(len(moved), k)
 
@@ -306,16 +325,15 @@ class _Group:
                 y = s[x]
                 key = y.tobytes()
                 if key not in found:
-                    if len(found) >= limit:
+                    if len(found) >= limit or geo.failed(key):  # either way the closure fails
                         return False
                     found[key] = y
                     queue.append(y)
         new = [k for k in found if k not in self.perms]
         if not new:  # already an element: the fit moved the candidate onto an element's pair
             return True
-        perms = np.array([found[k] for k in new])
-        rots = geo.fit(perms)
-        if np.any(geo.error(rots, perms) > geo.length):
+        rots, errors = geo.checked(new, [found[k] for k in new])
+        if np.any(errors > geo.length):
             return False
         self.perms, self.gens = found, gens
         self.rotations.update(zip(new, rots))
