@@ -27,6 +27,7 @@ import numpy as np
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .hull import Faces
+from .vectors import cross
 
 MODELS = ("physical", "paper")
 
@@ -91,7 +92,7 @@ def edge_geometry(faces: Faces, com: np.ndarray) -> EdgeGeometry:
     # turned towards face i's centroid.  (Not from n_j: a face merged from facets a few
     # hundredths of a degree apart is not perpendicular to the edge it shares, and the
     # skew, amplified by a small dihedral angle, moved feet across the edge.)
-    inward = np.cross(n_i, b - a)
+    inward = cross(n_i, b - a)
     inward /= np.linalg.norm(inward, axis=1)[:, None]
     inward *= np.sign(np.einsum("ij,ij->i", faces.centroids[src] - a, inward))[:, None]
     s_line = np.einsum("ij,ij->i", foot - a, inward)

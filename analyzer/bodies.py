@@ -24,6 +24,7 @@ from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 
 from .digraph import strong_components, unique_keys
+from .hull import bounds
 from .vectors import cross
 
 #: Bodies whose convex hulls are closer than this fraction of the part's bounding-box
@@ -66,9 +67,9 @@ def hull_gap(a: np.ndarray, b: np.ndarray) -> float:
     rounding (1e-9 of the sets' extent); for very many point pairs, or differences spanning
     no volume, the least-squares estimate ``_gap_nnls``, an upper bound that can exceed
     the gap by about 1e-2 of the sets' extent."""
-    pts = np.vstack([a, b])
-    centre = (pts.max(axis=0) + pts.min(axis=0)) / 2
-    scale = float(np.ptp(pts, axis=0).max()) or 1.0
+    lo, hi = bounds(np.vstack([a, b]))
+    centre = (hi + lo) / 2
+    scale = float((hi - lo).max()) or 1.0
     ua, ub = (a - centre) / scale, (b - centre) / scale
     estimate = _gap_nnls(ua, ub)  # an upper bound: the distance of two points of the hulls
     if estimate <= 1e-9 or len(ua) * len(ub) > MAX_DIFFERENCES:  # overlapping bodies end here, cheaply
@@ -143,7 +144,8 @@ def check_bodies(vertices: np.ndarray, faces: np.ndarray, count: int, label: np.
     if count > MAX_BODIES:
         return faces, flipped, [f"the file holds {count} separate pieces of surface (a triangle soup?); "
                                 "planned as one part without checking the gaps between them"]
-    size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    box_lo, box_hi = bounds(vertices)
+    size = float(np.linalg.norm(box_hi - box_lo))
     tol = GAP_TOL * size
     volume = signed_volumes(faces, vertices, label, count)
     order = np.argsort(label, kind="stable")
@@ -176,8 +178,9 @@ def check_bodies(vertices: np.ndarray, faces: np.ndarray, count: int, label: np.
         return faces, flipped, notes
 
     extreme = {k: _extreme_points(points[k]) for k in bodies}
-    lo = np.array([points[k].min(axis=0) for k in bodies])
-    hi = np.array([points[k].max(axis=0) for k in bodies])
+    boxes = [bounds(points[k]) for k in bodies]
+    lo = np.array([low for low, _ in boxes])
+    hi = np.array([high for _, high in boxes])
     parent = list(range(len(bodies)))
 
     def find(x):

@@ -70,6 +70,15 @@ class Faces(ReadOnlyArrays):
         return apex + total / volume
 
 
+def bounds(points: np.ndarray) -> tuple:
+    """(lo, hi): the per-coordinate minimum and maximum of the rows of ``points`` (n, d),
+    exactly ``points.min(axis=0), points.max(axis=0)`` (no rounding in either).  numpy
+    reduces an (n, 3) array along its rows three values at a time, twenty times slower
+    than along a contiguous column at a few thousand rows: the columns are copied out."""
+    cols = np.ascontiguousarray(np.asarray(points).T)
+    return cols.min(axis=1), cols.max(axis=1)
+
+
 def hull_faces(
     vertices: np.ndarray,
     coplanar_tol_deg: float = 0.01,
@@ -97,7 +106,7 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
     if np.abs(pts).max() > MAX_COORD:
         raise GeometryError(f"coordinates up to {np.abs(pts).max():.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo, hi = bounds(pts)
     size = float(np.linalg.norm(hi - lo))
     if not size > 0:
         raise GeometryError("all vertices coincide")

@@ -42,7 +42,7 @@ import trimesh
 from .bodies import body_labels, check_bodies
 from .digraph import components
 from .errors import GeometryError, MeshError
-from .hull import MAX_COORD
+from .hull import MAX_COORD, bounds
 from .vectors import cross
 
 #: Refuse meshes with more triangles than this unless the caller raises the limit.
@@ -307,8 +307,10 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
         raise GeometryError(f"{path}: every triangle is degenerate")
     # Rotate each triangle to start at its smallest index: equal rows are exact copies
     # with the same winding (an opposite-wound copy is a different row and is kept).
-    start = np.argmin(faces, axis=1)[:, None]
-    rot = np.take_along_axis(faces, (start + np.arange(3)) % 3, axis=1)
+    f0, f1, f2 = faces.T
+    at0 = (f0 <= f1) & (f0 <= f2)  # where np.argmin would say 0, 1 or 2 (by selection:
+    at1 = ~at0 & (f1 <= f2)        # take_along_axis costs twice as much)
+    rot = np.where(at0[:, None], faces, np.where(at1[:, None], faces[:, [1, 2, 0]], faces[:, [2, 0, 1]]))
     nv = np.int64(len(vertices))
     order, first = _lexsort_groups([rot[:, 2], rot[:, 0] * nv + rot[:, 1]])
     keep = order[first]
@@ -367,7 +369,10 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     bitwise equal.  Chaining per axis has no cell boundaries to straddle, and float32
     coordinates are never that close except near zero.
     """
-    size = float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    size = 0.0
+    if len(vertices):
+        lo, hi = bounds(vertices)
+        size = float(np.linalg.norm(hi - lo))
     out = np.empty_like(vertices)
     for k in range(3):
         values, inverse = np.unique(vertices[:, k], return_inverse=True)
@@ -399,9 +404,11 @@ def _check_solid(path: Path, vertices: np.ndarray) -> None:
     if len(vertices) < 4:
         raise GeometryError(f"{path}: only {len(vertices)} distinct vertices, not a solid")
     centred = vertices - vertices.mean(axis=0)
-    size = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    size = float(np.linalg.norm(hi - lo))
     _, _, axes = np.linalg.svd(centred.T @ centred)
-    extents = np.ptp(centred @ axes.T, axis=0)  # along the principal axes, widest first
+    lo, hi = bounds(centred @ axes.T)
+    extents = hi - lo  # along the principal axes, widest first
     if extents[1] <= FLAT_TOL * size:
         raise GeometryError(f"{path}: all vertices lie on one line, not a solid")
     if extents[2] <= FLAT_TOL * size:

@@ -1,8 +1,9 @@
 """The loader's, hull's and centre of mass's shortcuts against what they stand for:
-numpy's ``np.unique`` (digraph.unique_keys, hull.unique_rows), trimesh's own watertight and
-winding checks (the answers meshio.load_mesh leaves in the mesh's cache) and trimesh's
-volume and centre of mass (mass.volume_and_centre).  Equal bit for bit: every part
-document must stay byte-identical."""
+numpy's ``np.unique`` and column extremes (digraph.unique_keys, hull.unique_rows,
+hull.bounds), trimesh's own watertight and winding checks (the answers meshio.load_mesh
+leaves in the mesh's cache) and trimesh's volume and centre of mass
+(mass.volume_and_centre).  Equal bit for bit: every part document must stay
+byte-identical."""
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import trimesh
 
 from analyzer.digraph import unique_keys
-from analyzer.hull import unique_rows
+from analyzer.hull import bounds, unique_rows
 from analyzer.mass import volume_and_centre
 from analyzer.meshio import load_mesh
 from badfiles import box_triangles, l_bracket_triangles, write_binary_stl, write_obj
@@ -85,3 +86,10 @@ def test_volume_and_centre_are_trimeshs_bit_for_bit(tmp_path):
     given = trimesh.Trimesh(meshes[0].vertices, meshes[0].faces, process=False)
     given.center_mass = [1.0, 2.0, 3.0]
     assert np.array_equal(volume_and_centre(given)[1], [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_bounds_match_numpy(seed):
+    points = np.random.default_rng(seed).normal(size=(int(10 ** (seed / 3)) + 1, 3 if seed % 3 else 2))
+    lo, hi = bounds(points)
+    assert np.array_equal(lo, points.min(axis=0)) and np.array_equal(hi, points.max(axis=0))
