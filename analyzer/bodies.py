@@ -51,7 +51,8 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
 def signed_volumes(faces: np.ndarray, vertices: np.ndarray, label: np.ndarray, count: int) -> np.ndarray:
     """Signed volume enclosed by each piece's triangles (positive if wound outwards)."""
     p = vertices - vertices.mean(axis=0)
-    triple = np.einsum("ij,ij->i", p[faces[:, 0]], cross(p[faces[:, 1]], p[faces[:, 2]]))
+    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    triple = np.einsum("ij,ij->i", a, cross(b, c))
     return np.bincount(label, triple, minlength=count) / 6.0
 
 

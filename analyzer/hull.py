@@ -138,7 +138,8 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     n_groups = group.max() + 1
 
     verts = hull.points * size + centre
-    a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
+    # np.take gathers rows several times faster than indexing (the same copies).
+    a, b, c = np.take(verts, tri.T, axis=0)
     cross = _rows_cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
     tri_area = 0.5 * np.linalg.norm(cross, axis=1)

@@ -11,6 +11,7 @@ import numpy as np
 import trimesh
 
 from .hull import Faces
+from .vectors import cross
 
 MESH, HULL, GIVEN = "mesh", "hull", "given"
 
@@ -43,13 +44,15 @@ def volume_and_centre(mesh: trimesh.Trimesh) -> tuple[float, np.ndarray]:
     are not kept).  A mesh whose centre of mass was set by hand gives that one."""
     if mesh._data.data.get("center_mass") is not None:  # what mass_properties reads
         return float(mesh.volume), np.asarray(mesh.center_mass, dtype=np.float64)
-    tri = mesh.vertices.view(np.ndarray)[mesh.faces.view(np.ndarray)]
-    crosses = trimesh.triangles.cross(tri)
+    # The triangles' corners, first, second and third each in contiguous rows (np.take
+    # gathers rows several times faster than indexing), and their cross products
+    # (trimesh.triangles.cross's edges, np.cross's arithmetic).
+    corners = np.take(mesh.vertices.view(np.ndarray), mesh.faces.view(np.ndarray).T, axis=0)
+    crosses = cross(corners[1] - corners[0], corners[2] - corners[1])
     # trimesh's offset against cancellation: the box centre of a sample of triangles
-    sample = tri[:: len(tri) // 10 + 1].reshape((-1, 3))
+    sample = corners[:, :: corners.shape[1] // 10 + 1].reshape((-1, 3))
     offset = (sample.min(axis=0) + sample.max(axis=0)) / 2.0
-    tri = tri - offset
-    t0, t1, t2 = tri[:, 0, :], tri[:, 1, :], tri[:, 2, :]
+    t0, t1, t2 = corners - offset
     f1 = t0 + t1 + t2
     f2 = t0 ** 2 + t1 ** 2 + t0 * t1 + t2 * f1
     integral = np.zeros((4, len(f1)))  # rows 0-3 of trimesh's ten, each summed alike

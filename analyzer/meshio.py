@@ -357,7 +357,7 @@ def _merge_exact(vertices: np.ndarray):
     order, first = _lexsort_groups(keys)
     inverse = np.empty(len(vertices), dtype=np.int64)
     inverse[order] = np.cumsum(first) - 1
-    return vertices[order[first]], inverse
+    return np.take(vertices, order[first], axis=0), inverse  # rows: take is faster than indexing
 
 
 def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
@@ -420,7 +420,8 @@ _INSIDE_OUT = "every triangle was wound inwards; read them reversed"
 
 def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
     p = vertices - vertices.mean(axis=0)
-    return float(np.einsum("ij,ij->", p[faces[:, 0]], cross(p[faces[:, 1]], p[faces[:, 2]]))) / 6.0
+    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    return float(np.einsum("ij,ij->", a, cross(b, c))) / 6.0
 
 
 def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
