@@ -29,6 +29,7 @@ kept: colours, normals, texture coordinates and materials are ignored.
 from __future__ import annotations
 
 import importlib
+import io
 import os
 import re
 import stat
@@ -233,7 +234,9 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
     elif ext == "glb":
         _check_glb(path, size)
     elif ext == "obj":
-        _check_obj(path)
+        arrays = _obj_arrays(_check_obj(path))
+        if arrays is not None:
+            return _index_checked(path, *arrays)
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
     except ImportError as exc:
@@ -244,8 +247,12 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
         raise MeshError(f"{path}: cannot be read as a mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(loaded, trimesh.Trimesh):
         raise MeshError(f"{path}: contains no triangle mesh (read as {type(loaded).__name__})")
-    vertices = np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3)
-    faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
+    return _index_checked(path, loaded.vertices, loaded.faces)
+
+
+def _index_checked(path: Path, vertices, faces):
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise MeshError(f"{path}: triangles refer to vertices that do not exist")
     return vertices, faces
@@ -271,12 +278,35 @@ def _check_zip(path: Path, limit: int) -> None:
 _OBJ_ZERO = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t])0(?=[/ \t\r\n]|$)")
 
 
-def _check_obj(path: Path) -> None:
-    match = _OBJ_ZERO.search(_read_all(path))
+def _check_obj(path: Path) -> bytes:
+    """The file's bytes, unless a face names vertex 0."""
+    data = _read_all(path)
+    match = _OBJ_ZERO.search(data)
     if match:
-        with open(path, "rb") as fh:
-            line = fh.read(match.start()).count(b"\n") + 1
+        line = data[:match.start()].count(b"\n") + 1
         raise MeshError(f"{path}: line {line}: a face names vertex 0, but OBJ vertex indices start at 1")
+    return data
+
+
+def _obj_arrays(data: bytes):
+    """(vertices, faces) of an OBJ file holding one mesh, straight from trimesh's OBJ
+    parser, which ``trimesh.load`` calls before building a scene, copying its mesh with
+    the materials and concatenating it into the same arrays (twice the parse's time).
+    None for anything else (several meshes, a transform, no triangles, a parse error):
+    ``trimesh.load`` reads those, with its own scene handling and errors."""
+    try:
+        kwargs = trimesh.exchange.obj.load_obj(io.BytesIO(data), skip_materials=True, process=False)
+    except Exception:  # the full load says what is wrong
+        return None
+    geometry = kwargs.get("geometry") or {}
+    graph = kwargs.get("graph") or ()
+    if len(geometry) != 1 or len(graph) > 1 or any("matrix" in edge for edge in graph):
+        return None
+    (mesh,) = geometry.values()
+    faces = np.asarray(mesh.get("faces", ()))
+    if "vertices" not in mesh or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        return None
+    return mesh["vertices"], faces
 
 
 def _check_glb(path: Path, size: int) -> None:

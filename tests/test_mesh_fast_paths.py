@@ -93,3 +93,41 @@ def test_bounds_match_numpy(seed):
     points = np.random.default_rng(seed).normal(size=(int(10 ** (seed / 3)) + 1, 3 if seed % 3 else 2))
     lo, hi = bounds(points)
     assert np.array_equal(lo, points.min(axis=0)) and np.array_equal(hi, points.max(axis=0))
+
+
+def _obj_files(folder: Path) -> list:
+    """OBJ files: triangles, quads and a pentagon, normals and texture coordinates,
+    groups and objects, two materials (two meshes: trimesh.load's route), a transform-free
+    single mesh, and the real ones."""
+    box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    v = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in box.vertices.tolist())
+    tri = "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in box.faces.tolist())
+    quads = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+             "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n")
+    texts = {
+        "tri.obj": v + tri,
+        "quads.obj": quads,
+        "normals.obj": v + "vn 0 0 1\nvt 0.5 0.5\n" + tri.replace(" ", "/1/1 ").replace("f/1/1 ", "f ").replace("\n", "/1/1\n"),
+        "groups.obj": "o part\ng one\n" + v + tri[:len(tri) // 2] + "g two\n" + tri[len(tri) // 2:],
+        "materials.obj": v + "usemtl red\n" + tri[:len(tri) // 2] + "usemtl blue\n" + tri[len(tri) // 2:],
+        "pentagon.obj": "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nv 1 1 2\n"
+                        "f 1 5 4 3 2\nf 1 2 6\nf 2 3 6\nf 3 4 6\nf 4 5 6\nf 5 1 6\n",
+        "crlf.obj": (v + tri).replace("\n", "\r\n"),
+    }
+    for name, text in texts.items():
+        (folder / name).write_text(text)
+    return [folder / name for name in texts] + [p for p in REAL if p.suffix == ".obj"]
+
+
+def test_obj_parse_is_trimesh_loads(tmp_path, monkeypatch):
+    """load_mesh's direct OBJ parse gives the meshes trimesh.load gives (its fallback)."""
+    import analyzer.meshio as meshio
+    paths = _obj_files(tmp_path)
+    fast = [meshio._obj_arrays(p.read_bytes()) is not None for p in paths]
+    assert sum(fast) >= len(paths) - 2  # materials.obj (two meshes) takes trimesh.load's route
+    direct = [load_mesh(p) for p in paths]
+    monkeypatch.setattr(meshio, "_obj_arrays", lambda data: None)
+    for path, mesh in zip(paths, direct):
+        full = load_mesh(path)
+        assert np.array_equal(mesh.vertices.view(np.uint64), full.vertices.view(np.uint64)), path
+        assert np.array_equal(mesh.faces, full.faces) and mesh.metadata == full.metadata, path
