@@ -62,9 +62,12 @@ class Faces(ReadOnlyArrays):
         volume = 0.0
         apex = self.centroids.mean(axis=0)
         for poly in self.polygons:
-            for k in range(1, len(poly) - 1):
-                a, b, c = poly[0] - apex, poly[k] - apex, poly[k + 1] - apex
-                v = np.dot(a, np.cross(b, c)) / 6.0
+            rel = poly - apex
+            a = rel[0]
+            # The fan's cross products at once (np.cross's arithmetic, so the same bits);
+            # the sums stay in order, one tetrahedron at a time.
+            for b, c, bc in zip(rel[1:-1], rel[2:], _rows_cross(rel[1:-1], rel[2:])):
+                v = np.dot(a, bc) / 6.0
                 volume += v
                 total += v * (a + b + c) / 4.0
         return apex + total / volume

@@ -349,7 +349,7 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
         faces = faces[np.sort(keep)]
 
     count, label = body_labels(faces, len(vertices))
-    faces, note, consistent = _orient(faces, vertices, whole=count == 1)
+    faces, note, (watertight, consistent) = _orient(faces, vertices, whole=count == 1)
     try:
         faces, _, notes = check_bodies(vertices, faces, count, label, rigid_assembly)
     except ValueError as exc:
@@ -359,12 +359,11 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
     warnings += notes
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.metadata["warnings"] = warnings
-    if consistent is not None:
-        # Closed: trimesh's own checks would find what _orient found (every edge joins
-        # exactly two triangles; check_bodies turns whole bodies, which keeps the winding
-        # of every edge), so its cache is given the answers instead of a second edge sort.
-        mesh._cache["is_watertight"] = True
-        mesh._cache["is_winding_consistent"] = consistent
+    # trimesh's own checks would find what _orient found (check_bodies turns whole bodies,
+    # which keeps the winding of every edge), so its cache is given the answers instead
+    # of sorting the edges again.
+    mesh._cache["is_watertight"] = watertight
+    mesh._cache["is_winding_consistent"] = consistent
     return mesh
 
 
@@ -464,8 +463,10 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     of one piece; each piece keeps the winding of most of its triangles, and (``whole``:
     the mesh is one body) the whole mesh is turned if it then encloses negative volume.
     Several bodies are turned one by one (``bodies.check_bodies``).
-    Returns (faces, note or None, consistent): ``consistent`` is None if the mesh is not
-    closed, else whether the returned triangles traverse every edge in opposite directions.
+    Returns (faces, note or None, (watertight, consistent)), the last two as trimesh's
+    ``is_watertight`` and ``is_winding_consistent`` define them for the returned faces:
+    every edge joins exactly two triangles; the two triangles of every edge that joins
+    exactly two traverse it in opposite directions.
     """
     n = len(faces)
     directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
@@ -476,11 +477,15 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     key = undirected[order]
     closed = len(key) % 2 == 0 and np.array_equal(key[0::2], key[1::2]) and np.all(key[2::2] != key[1:-1:2])
     if not closed:  # some edge does not join exactly two triangles
-        return faces, None, None
+        start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+        pair = start[np.diff(np.append(start, len(key))) == 2]  # edges of exactly two
+        return faces, None, (False, bool(np.all(directed[order[pair], 0] != directed[order[pair + 1], 0])))
     a, b = order[0::2], order[1::2]  # the two half-edges of every edge
     agree = directed[a, 0] != directed[b, 0]  # opposite directions: consistent
     if agree.all():
-        return (faces[:, ::-1], _INSIDE_OUT, True) if whole and _signed_volume(faces, vertices) < 0 else (faces, None, True)
+        if whole and _signed_volume(faces, vertices) < 0:
+            return faces[:, ::-1], _INSIDE_OUT, (True, True)
+        return faces, None, (True, True)
     ta, tb = owner[a], owner[b]
     # Node t is (triangle t, as wound), node t + n is (triangle t, flipped).
     src = np.concatenate([ta, ta + n])
@@ -488,7 +493,7 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     dst = np.concatenate([dst, np.where(agree, tb + n, tb)])
     _, label = components(2 * n, src, dst)
     if np.any(label[:n] == label[n:]):
-        return faces, None, False  # non-orientable (a Moebius-like surface): leave it to the hull
+        return faces, None, (True, False)  # non-orientable (a Moebius-like surface): leave it to the hull
     _, piece = components(n, ta, tb)
     root = np.zeros(piece.max() + 1, dtype=np.int64)
     root[piece[::-1]] = np.arange(n)[::-1]  # the first triangle of every piece
@@ -500,8 +505,8 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     if whole and _signed_volume(np.where(flip[:, None], faces[:, ::-1], faces), vertices) < 0:
         flip = ~flip
     if not flip.any():
-        return faces, None, True
+        return faces, None, (True, True)
     out = np.where(flip[:, None], faces[:, ::-1], faces)
     if flip.all():
-        return out, _INSIDE_OUT, True
-    return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours", True
+        return out, _INSIDE_OUT, (True, True)
+    return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours", (True, True)

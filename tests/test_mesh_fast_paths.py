@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from analyzer.digraph import unique_keys
-from analyzer.hull import bounds, unique_rows
+from analyzer.hull import bounds, hull_faces, unique_rows
 from analyzer.mass import volume_and_centre
 from analyzer.meshio import load_mesh
 from badfiles import box_triangles, l_bracket_triangles, write_binary_stl, write_obj
@@ -47,6 +47,8 @@ def _files(folder: Path) -> list:
     solid = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
     out = [write_binary_stl(folder / "box.stl", box),
            write_binary_stl(folder / "open.stl", box[1:]),
+           write_binary_stl(folder / "open_flipped.stl", flipped[1:]),
+           write_binary_stl(folder / "fin.stl", np.concatenate([box, [[box[0, 0], box[0, 1], box[0, 0] * 3]]])),
            write_binary_stl(folder / "flipped.stl", flipped),
            write_binary_stl(folder / "inside_out.stl", box[:, ::-1]),
            write_binary_stl(folder / "two.stl", np.concatenate([box, box + 0.25])),
@@ -131,3 +133,26 @@ def test_obj_parse_is_trimesh_loads(tmp_path, monkeypatch):
         full = load_mesh(path)
         assert np.array_equal(mesh.vertices.view(np.uint64), full.vertices.view(np.uint64)), path
         assert np.array_equal(mesh.faces, full.faces) and mesh.metadata == full.metadata, path
+
+
+def test_volume_centroid_is_the_tetrahedron_loop():
+    """Faces.volume_centroid (the fans' cross products at once) against the loop over
+    tetrahedra it replaced, bit for bit."""
+    def loop(faces):
+        total, volume = np.zeros(3), 0.0
+        apex = faces.centroids.mean(axis=0)
+        for poly in faces.polygons:
+            for k in range(1, len(poly) - 1):
+                a, b, c = poly[0] - apex, poly[k] - apex, poly[k + 1] - apex
+                v = np.dot(a, np.cross(b, c)) / 6.0
+                volume += v
+                total += v * (a + b + c) / 4.0
+        return apex + total / volume
+
+    rng = np.random.default_rng(5)
+    clouds = [np.asarray(load_mesh(p).vertices) for p in REAL[:6]]
+    clouds += [rng.normal(size=(int(rng.integers(5, 300)), 3)) * rng.uniform(0.01, 100) + rng.normal(size=3) * 50
+               for _ in range(20)]
+    for points in clouds:
+        faces = hull_faces(points)
+        assert np.array_equal(faces.volume_centroid(), loop(faces))
