@@ -104,12 +104,13 @@ def _obj_files(folder: Path) -> list:
     box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
     v = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in box.vertices.tolist())
     tri = "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in box.faces.tolist())
+    tri_vt_vn = "".join(f"f {a + 1}/1/1 {b + 1}/1/1 {c + 1}/1/1\n" for a, b, c in box.faces.tolist())
     quads = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
              "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n")
     texts = {
         "tri.obj": v + tri,
         "quads.obj": quads,
-        "normals.obj": v + "vn 0 0 1\nvt 0.5 0.5\n" + tri.replace(" ", "/1/1 ").replace("f/1/1 ", "f ").replace("\n", "/1/1\n"),
+        "normals.obj": v + "vn 0 0 1\nvt 0.5 0.5\n" + tri_vt_vn,
         "groups.obj": "o part\ng one\n" + v + tri[:len(tri) // 2] + "g two\n" + tri[len(tri) // 2:],
         "materials.obj": v + "usemtl red\n" + tri[:len(tri) // 2] + "usemtl blue\n" + tri[len(tri) // 2:],
         "pentagon.obj": "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 2 0\nv -1 1 0\nv 1 1 2\n"
