@@ -404,6 +404,11 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
         size = float(np.linalg.norm(hi - lo))
     out = np.empty_like(vertices)
     for k in range(3):
+        column = np.sort(vertices[:, k])
+        distinct = column[np.concatenate([[True], column[1:] != column[:-1]])]
+        if np.all(np.diff(distinct) > tol * size):  # no two values to chain: kept as they are
+            out[:, k] = vertices[:, k]
+            continue
         values, inverse = np.unique(vertices[:, k], return_inverse=True)
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
@@ -417,8 +422,8 @@ def _lexsort_groups(keys):
     """Stable lexicographic order of rows given as integer key columns (least
     significant first, as np.lexsort) and, along it, whether each row starts a group
     of equal rows."""
-    order = np.arange(len(keys[0]))
-    for key in keys:  # stable sorts, least significant first: lexicographic
+    order = np.argsort(keys[0], kind="stable")
+    for key in keys[1:]:  # stable sorts, least significant first: lexicographic
         order = order[np.argsort(key[order], kind="stable")]
     first = np.zeros(len(order), dtype=bool)
     first[:1] = True

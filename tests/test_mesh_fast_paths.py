@@ -157,3 +157,30 @@ def test_volume_centroid_is_the_tetrahedron_loop():
     for points in clouds:
         faces = hull_faces(points)
         assert np.array_equal(faces.volume_centroid(), loop(faces))
+
+
+def test_snap_keeps_columns_with_nothing_to_chain():
+    """meshio._snap leaves a coordinate with no two values within the tolerance as it is:
+    the chaining it skips gives back the same bits."""
+    from analyzer.meshio import MERGE_TOL, _snap
+
+    def chained(vertices, tol):
+        lo, hi = bounds(vertices)
+        size = float(np.linalg.norm(hi - lo))
+        out = np.empty_like(vertices)
+        for k in range(3):
+            values, inverse = np.unique(vertices[:, k], return_inverse=True)
+            chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
+            nearest_zero = np.lexsort((np.abs(values), chain))
+            starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
+            out[:, k] = values[nearest_zero[starts]][chain][inverse.ravel()]
+        return out
+
+    rng = np.random.default_rng(3)
+    clouds = [np.asarray(load_mesh(p).vertices) for p in REAL[:6]]
+    for _ in range(20):
+        v = rng.integers(-5, 5, size=(int(rng.integers(4, 200)), 3)) * 0.25
+        v[rng.random(v.shape) < 0.2] += rng.choice([1e-17, -1e-12, 3e-10])  # CAD noise on some
+        clouds.append(v)
+    for v in clouds:
+        assert np.array_equal(_snap(v, MERGE_TOL).view(np.uint64), chained(v, MERGE_TOL).view(np.uint64))
