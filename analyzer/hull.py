@@ -261,7 +261,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     # matters for a corner on the cut at angle pi (common on axis-aligned CAD faces),
     # where it would move the polygon's first corner.  Those faces take the per-face
     # arithmetic, so corners come out exactly as from a one-face-at-a-time loop.
-    near_cut = np.unique(face[np.abs(ang) > np.pi - 1e-6])
+    near_cut = unique_keys(face[np.abs(ang) > np.pi - 1e-6])
     starts = np.concatenate([[0], np.cumsum(counts)])
     for g in near_cut.tolist():
         polys[g] = _polygon(pts[starts[g]:starts[g + 1]], normals[g])
