@@ -269,3 +269,29 @@ def test_a_capsule_whose_pole_caps_merged_unevenly_keeps_its_group(tmp_path):
     path = tmp_path / "capsule.stl"
     mesh.export(path)
     assert analyze_part(path).poses.symmetry.order == 76
+
+
+@pytest.mark.parametrize("name", ["20mm-xyz-cube.stl", "tube.obj", "not_convex.obj", "angle_block.STL"])
+def test_remembered_fits_find_the_group_a_fresh_fit_finds(name, monkeypatch):
+    """The search remembers each permutation's fit and stops a closure at an element known
+    to fail (the xyz cube's four failing generators share one closure); fitting every
+    closure afresh finds the same group, bit for bit."""
+    from pathlib import Path
+
+    from analyzer import symmetry
+
+    mesh = Path(__file__).parent / "meshes" / name
+    plan = analyze_part(mesh)
+    found = symmetry.symmetry_group(plan.faces, plan.com)
+
+    def afresh(self, keys, perms):
+        batch = np.array(perms)
+        rots = self.fit(batch)
+        return list(rots), self.error(rots, batch)
+
+    monkeypatch.setattr(symmetry._Geometry, "checked", afresh)
+    monkeypatch.setattr(symmetry._Geometry, "failed", lambda self, key: False)
+    fresh = symmetry.symmetry_group(plan.faces, plan.com)
+    assert np.array_equal(found.perms, fresh.perms)
+    assert np.array_equal(found.rotations.view(np.uint64), fresh.rotations.view(np.uint64))
+    assert (found.mirror_perm is None) == (fresh.mirror_perm is None)
