@@ -23,7 +23,9 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components
+from .digraph import strong_components, unique_keys
+from .hull import bounds
+from .vectors import cross
 
 #: Bodies whose convex hulls are closer than this fraction of the part's bounding-box
 #: diagonal touch (float32 exports move shared surfaces apart by about 1e-7).
@@ -36,7 +38,9 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     """(count, label per triangle) of the vertex-connected pieces, numbered by first
     triangle."""
     a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-    _, vlabel = components(n_vertices, np.r_[a, b], np.r_[b, c])
+    # Each triangle's edges a -> b -> c -> a are a cycle, so the strong components of them
+    # all are the connected pieces (scipy's undirected search would transpose first).
+    _, vlabel = strong_components(n_vertices, np.concatenate([a, b, c]), np.concatenate([b, c, a]))
     tlabel = vlabel[a]
     _, first, inverse = np.unique(tlabel, return_index=True, return_inverse=True)
     rank = np.empty(len(first), dtype=np.int64)
@@ -47,7 +51,8 @@ def body_labels(faces: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
 def signed_volumes(faces: np.ndarray, vertices: np.ndarray, label: np.ndarray, count: int) -> np.ndarray:
     """Signed volume enclosed by each piece's triangles (positive if wound outwards)."""
     p = vertices - vertices.mean(axis=0)
-    triple = np.einsum("ij,ij->i", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))
+    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    triple = np.einsum("ij,ij->i", a, cross(b, c))
     return np.bincount(label, triple, minlength=count) / 6.0
 
 
@@ -63,9 +68,9 @@ def hull_gap(a: np.ndarray, b: np.ndarray) -> float:
     rounding (1e-9 of the sets' extent); for very many point pairs, or differences spanning
     no volume, the least-squares estimate ``_gap_nnls``, an upper bound that can exceed
     the gap by about 1e-2 of the sets' extent."""
-    pts = np.vstack([a, b])
-    centre = (pts.max(axis=0) + pts.min(axis=0)) / 2
-    scale = float(np.ptp(pts, axis=0).max()) or 1.0
+    lo, hi = bounds(np.vstack([a, b]))
+    centre = (hi + lo) / 2
+    scale = float((hi - lo).max()) or 1.0
     ua, ub = (a - centre) / scale, (b - centre) / scale
     estimate = _gap_nnls(ua, ub)  # an upper bound: the distance of two points of the hulls
     if estimate <= 1e-9 or len(ua) * len(ub) > MAX_DIFFERENCES:  # overlapping bodies end here, cheaply
@@ -140,13 +145,14 @@ def check_bodies(vertices: np.ndarray, faces: np.ndarray, count: int, label: np.
     if count > MAX_BODIES:
         return faces, flipped, [f"the file holds {count} separate pieces of surface (a triangle soup?); "
                                 "planned as one part without checking the gaps between them"]
-    size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    box_lo, box_hi = bounds(vertices)
+    size = float(np.linalg.norm(box_hi - box_lo))
     tol = GAP_TOL * size
     volume = signed_volumes(faces, vertices, label, count)
     order = np.argsort(label, kind="stable")
     cuts = np.searchsorted(label[order], np.arange(count + 1))
     tris = [order[cuts[k]:cuts[k + 1]] for k in range(count)]
-    points = [vertices[np.unique(faces[t])] for t in tris]
+    points = [vertices[unique_keys(faces[t])] for t in tris]
     # A shell wound inwards inside a body's hull is its cavity; elsewhere it is inside out.
     hulls = {}
     cavity = np.zeros(count, dtype=bool)
@@ -173,8 +179,9 @@ def check_bodies(vertices: np.ndarray, faces: np.ndarray, count: int, label: np.
         return faces, flipped, notes
 
     extreme = {k: _extreme_points(points[k]) for k in bodies}
-    lo = np.array([points[k].min(axis=0) for k in bodies])
-    hi = np.array([points[k].max(axis=0) for k in bodies])
+    boxes = [bounds(points[k]) for k in bodies]
+    lo = np.array([low for low, _ in boxes])
+    hi = np.array([high for _, high in boxes])
     parent = list(range(len(bodies)))
 
     def find(x):

@@ -19,18 +19,27 @@ from scipy.sparse.csgraph import connected_components
 def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the digraph on
     vertices 0..n-1 with edges src[e] -> dst[e]."""
-    return connected_components(_csr(n, src, dst), directed=True, connection="strong")
+    return connected_components(adjacency(n, src, dst), directed=True, connection="strong")
 
 
 def components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the undirected graph
     on vertices 0..n-1 with edges {src[e], dst[e]}; labels numbered by smallest vertex."""
-    return connected_components(_csr(n, src, dst), directed=False)
+    return connected_components(adjacency(n, src, dst), directed=False)
 
 
-def _csr(n: int, src, dst) -> csr_array:
-    """The adjacency matrix in canonical form: edges sorted by (src, dst), each once."""
-    key = np.unique(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
+def unique_keys(keys) -> np.ndarray:
+    """The sorted distinct values of an integer array: ``np.unique``'s result, by a sort.
+    (numpy 2.3's ``np.unique`` dedupes integers through a hash table first, which is
+    several times slower than sorting at the sizes here: 16 times at 7,000 keys.)"""
+    key = np.sort(np.asarray(keys).ravel())
+    return key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
+
+
+def adjacency(n: int, src, dst) -> csr_array:
+    """The adjacency matrix (float64 ones) in canonical form: edges sorted by (src, dst),
+    each once; also what scipy's other graph searches read fastest."""
+    key = unique_keys(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
     src, dst = np.divmod(key, n) if n else (key, key)
     indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
     return csr_array((np.ones(len(key)), dst.astype(np.int32), indptr), shape=(n, n))

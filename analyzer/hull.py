@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import components
+from .digraph import strong_components, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
+from .vectors import cross as _rows_cross
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
 #: integrates fourth powers of the coordinates, which overflow float64 beyond about 1e76.
@@ -61,12 +62,24 @@ class Faces(ReadOnlyArrays):
         volume = 0.0
         apex = self.centroids.mean(axis=0)
         for poly in self.polygons:
-            for k in range(1, len(poly) - 1):
-                a, b, c = poly[0] - apex, poly[k] - apex, poly[k + 1] - apex
-                v = np.dot(a, np.cross(b, c)) / 6.0
+            rel = poly - apex
+            a = rel[0]
+            # The fan's cross products at once (np.cross's arithmetic, so the same bits);
+            # the sums stay in order, one tetrahedron at a time.
+            for b, c, bc in zip(rel[1:-1], rel[2:], _rows_cross(rel[1:-1], rel[2:])):
+                v = np.dot(a, bc) / 6.0
                 volume += v
                 total += v * (a + b + c) / 4.0
         return apex + total / volume
+
+
+def bounds(points: np.ndarray) -> tuple:
+    """(lo, hi): the per-coordinate minimum and maximum of the rows of ``points`` (n, d),
+    exactly ``points.min(axis=0), points.max(axis=0)`` (no rounding in either).  numpy
+    reduces an (n, 3) array along its rows three values at a time, twenty times slower
+    than along a contiguous column at a few thousand rows: the columns are copied out."""
+    cols = np.ascontiguousarray(np.asarray(points).T)
+    return cols.min(axis=1), cols.max(axis=1)
 
 
 def hull_faces(
@@ -96,12 +109,12 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
     if np.abs(pts).max() > MAX_COORD:
         raise GeometryError(f"coordinates up to {np.abs(pts).max():.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo, hi = bounds(pts)
     size = float(np.linalg.norm(hi - lo))
     if not size > 0:
         raise GeometryError("all vertices coincide")
     centre = (lo + hi) / 2.0
-    unit = np.unique((pts - centre) / size, axis=0)
+    unit, _ = unique_rows((pts - centre) / size)
     options = f"Qt C-{merge_tol:.3g}"
     if coplanar_tol_deg > 0:
         options += f" A-{np.cos(np.radians(coplanar_tol_deg)):.15f}"
@@ -121,16 +134,16 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     # Triangles of one merged facet carry identical hyperplanes; group by plane and then
     # split any group into connected pieces (parallel far-apart planes cannot coincide,
     # but this keeps the grouping honest).
-    _, plane_id = np.unique(eq, axis=0, return_inverse=True)
-    plane_id = plane_id.ravel()
+    _, plane_id = unique_rows(eq)
     tri = hull.simplices
     nbr = hull.neighbors
     group = _connected_groups(plane_id, nbr)
     n_groups = group.max() + 1
 
     verts = hull.points * size + centre
-    a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
-    cross = np.cross(b - a, c - a)
+    # np.take gathers rows several times faster than indexing (the same copies).
+    a, b, c = np.take(verts, tri.T, axis=0)
+    cross = _rows_cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
     tri_area = 0.5 * np.linalg.norm(cross, axis=1)
     # A face's normal is its vector area's direction, and its plane the one through its
@@ -178,6 +191,20 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     )
 
 
+def unique_rows(a: np.ndarray) -> tuple:
+    """(rows, inverse): the distinct rows of the 2-D float array ``a`` in lexicographic
+    order and, per row of ``a``, the index of its row there: ``np.unique(a, axis=0,
+    return_inverse=True)`` for finite values, by one lexsort (numpy's sorts a structured
+    view of the rows, several times slower)."""
+    order = np.lexsort(a.T[::-1])
+    s = a[order]
+    first = np.ones(len(s), dtype=bool)
+    first[1:] = np.any(s[1:] != s[:-1], axis=1)
+    inverse = np.empty(len(a), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return s[first], inverse
+
+
 def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     """Label triangles so that two share a label iff they are connected through
     neighbours on the same plane."""
@@ -185,7 +212,10 @@ def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     src = np.repeat(np.arange(n), 3)
     dst = nbr.ravel()
     same = plane_id[src] == plane_id[dst]
-    _, labels = components(n, src[same], dst[same])
+    # Neighbourhood is mutual (t's neighbour u has t among its own), so the edges come in
+    # both directions and the strong components are the connected ones, without scipy's
+    # undirected search transposing the matrix first.
+    _, labels = strong_components(n, src[same], dst[same])
     # Relabel by first occurrence so labels are deterministic.
     _, first = np.unique(labels, return_index=True)
     remap = np.empty(labels.max() + 1, dtype=np.int64)
@@ -201,7 +231,7 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     keys = np.stack([codes // width, codes % width], axis=1)
     inv = np.concatenate([inv.ravel(), inv.ravel()])
     pts = np.concatenate([pa, pb])
-    direction = np.cross(normals[keys[:, 0]], normals[keys[:, 1]])
+    direction = _rows_cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
     order = np.lexsort((t, inv))
     starts = np.searchsorted(inv[order], np.arange(len(keys)))
@@ -215,7 +245,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     vertices sorted by their angle about the vertices' mean, in the basis (u, v) of the
     face plane with u = n x (x or y axis) and v = n x u, the angle in (-pi, pi]."""
     n_verts = len(verts)
-    key = np.unique(np.repeat(group, 3) * n_verts + tri.ravel())
+    key = unique_keys(np.repeat(group, 3) * n_verts + tri.ravel())
     face, vid = key // n_verts, key % n_verts
     pts = verts[vid]
     u, v = _plane_basis(normals)
@@ -231,7 +261,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     # matters for a corner on the cut at angle pi (common on axis-aligned CAD faces),
     # where it would move the polygon's first corner.  Those faces take the per-face
     # arithmetic, so corners come out exactly as from a one-face-at-a-time loop.
-    near_cut = np.unique(face[np.abs(ang) > np.pi - 1e-6])
+    near_cut = unique_keys(face[np.abs(ang) > np.pi - 1e-6])
     starts = np.concatenate([[0], np.cumsum(counts)])
     for g in near_cut.tolist():
         polys[g] = _polygon(pts[starts[g]:starts[g + 1]], normals[g])
@@ -257,9 +287,9 @@ def _cross(a, b) -> np.ndarray:
 
 def _plane_basis(normals):
     axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    u = np.cross(normals, axis)
+    u = _rows_cross(normals, axis)
     u /= np.linalg.norm(u, axis=1)[:, None]
-    return u, np.cross(normals, u)
+    return u, _rows_cross(normals, u)
 
 
 def _face_order(areas: np.ndarray, normals: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ kept: colours, normals, texture coordinates and materials are ignored.
 from __future__ import annotations
 
 import importlib
+import io
 import os
 import re
 import stat
@@ -42,7 +43,8 @@ import trimesh
 from .bodies import body_labels, check_bodies
 from .digraph import components
 from .errors import GeometryError, MeshError
-from .hull import MAX_COORD
+from .hull import MAX_COORD, bounds
+from .vectors import cross
 
 #: Refuse meshes with more triangles than this unless the caller raises the limit.
 MAX_TRIANGLES = 5_000_000
@@ -232,7 +234,9 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
     elif ext == "glb":
         _check_glb(path, size)
     elif ext == "obj":
-        _check_obj(path)
+        arrays = _obj_arrays(_check_obj(path))
+        if arrays is not None:
+            return _index_checked(path, *arrays)
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
     except ImportError as exc:
@@ -243,8 +247,12 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
         raise MeshError(f"{path}: cannot be read as a mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(loaded, trimesh.Trimesh):
         raise MeshError(f"{path}: contains no triangle mesh (read as {type(loaded).__name__})")
-    vertices = np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3)
-    faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
+    return _index_checked(path, loaded.vertices, loaded.faces)
+
+
+def _index_checked(path: Path, vertices, faces):
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise MeshError(f"{path}: triangles refer to vertices that do not exist")
     return vertices, faces
@@ -270,12 +278,35 @@ def _check_zip(path: Path, limit: int) -> None:
 _OBJ_ZERO = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t])0(?=[/ \t\r\n]|$)")
 
 
-def _check_obj(path: Path) -> None:
-    match = _OBJ_ZERO.search(_read_all(path))
+def _check_obj(path: Path) -> bytes:
+    """The file's bytes, unless a face names vertex 0."""
+    data = _read_all(path)
+    match = _OBJ_ZERO.search(data)
     if match:
-        with open(path, "rb") as fh:
-            line = fh.read(match.start()).count(b"\n") + 1
+        line = data[:match.start()].count(b"\n") + 1
         raise MeshError(f"{path}: line {line}: a face names vertex 0, but OBJ vertex indices start at 1")
+    return data
+
+
+def _obj_arrays(data: bytes):
+    """(vertices, faces) of an OBJ file holding one mesh, straight from trimesh's OBJ
+    parser, which ``trimesh.load`` calls before building a scene, copying its mesh with
+    the materials and concatenating it into the same arrays (twice the parse's time).
+    None for anything else (several meshes, a transform, no triangles, a parse error):
+    ``trimesh.load`` reads those, with its own scene handling and errors."""
+    try:
+        kwargs = trimesh.exchange.obj.load_obj(io.BytesIO(data), skip_materials=True, process=False)
+    except Exception:  # the full load says what is wrong
+        return None
+    geometry = kwargs.get("geometry") or {}
+    graph = kwargs.get("graph") or ()
+    if len(geometry) != 1 or len(graph) > 1 or any("matrix" in edge for edge in graph):
+        return None
+    (mesh,) = geometry.values()
+    faces = np.asarray(mesh.get("faces", ()))
+    if "vertices" not in mesh or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        return None
+    return mesh["vertices"], faces
 
 
 def _check_glb(path: Path, size: int) -> None:
@@ -306,8 +337,10 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
         raise GeometryError(f"{path}: every triangle is degenerate")
     # Rotate each triangle to start at its smallest index: equal rows are exact copies
     # with the same winding (an opposite-wound copy is a different row and is kept).
-    start = np.argmin(faces, axis=1)[:, None]
-    rot = np.take_along_axis(faces, (start + np.arange(3)) % 3, axis=1)
+    f0, f1, f2 = faces.T
+    at0 = (f0 <= f1) & (f0 <= f2)  # where np.argmin would say 0, 1 or 2 (by selection:
+    at1 = ~at0 & (f1 <= f2)        # take_along_axis costs twice as much)
+    rot = np.where(at0[:, None], faces, np.where(at1[:, None], faces[:, [1, 2, 0]], faces[:, [2, 0, 1]]))
     nv = np.int64(len(vertices))
     order, first = _lexsort_groups([rot[:, 2], rot[:, 0] * nv + rot[:, 1]])
     keep = order[first]
@@ -316,7 +349,7 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
         faces = faces[np.sort(keep)]
 
     count, label = body_labels(faces, len(vertices))
-    faces, note = _orient(faces, vertices, whole=count == 1)
+    faces, note, (watertight, consistent) = _orient(faces, vertices, whole=count == 1)
     try:
         faces, _, notes = check_bodies(vertices, faces, count, label, rigid_assembly)
     except ValueError as exc:
@@ -326,6 +359,11 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
     warnings += notes
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     mesh.metadata["warnings"] = warnings
+    # trimesh's own checks would find what _orient found (check_bodies turns whole bodies,
+    # which keeps the winding of every edge), so its cache is given the answers instead
+    # of sorting the edges again.
+    mesh._cache["is_watertight"] = watertight
+    mesh._cache["is_winding_consistent"] = consistent
     return mesh
 
 
@@ -348,7 +386,7 @@ def _merge_exact(vertices: np.ndarray):
     order, first = _lexsort_groups(keys)
     inverse = np.empty(len(vertices), dtype=np.int64)
     inverse[order] = np.cumsum(first) - 1
-    return vertices[order[first]], inverse
+    return np.take(vertices, order[first], axis=0), inverse  # rows: take is faster than indexing
 
 
 def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
@@ -360,13 +398,21 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     bitwise equal.  Chaining per axis has no cell boundaries to straddle, and float32
     coordinates are never that close except near zero.
     """
-    size = float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    size = 0.0
+    if len(vertices):
+        lo, hi = bounds(vertices)
+        size = float(np.linalg.norm(hi - lo))
     out = np.empty_like(vertices)
     for k in range(3):
+        column = np.sort(vertices[:, k])
+        distinct = column[np.concatenate([[True], column[1:] != column[:-1]])]
+        if np.all(np.diff(distinct) > tol * size):  # no two values to chain: kept as they are
+            out[:, k] = vertices[:, k]
+            continue
         values, inverse = np.unique(vertices[:, k], return_inverse=True)
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
-        starts = np.flatnonzero(np.r_[True, np.diff(chain[nearest_zero]) > 0])
+        starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
         rep = values[nearest_zero[starts]]
         out[:, k] = rep[chain][inverse.ravel()]
     return out
@@ -376,8 +422,8 @@ def _lexsort_groups(keys):
     """Stable lexicographic order of rows given as integer key columns (least
     significant first, as np.lexsort) and, along it, whether each row starts a group
     of equal rows."""
-    order = np.arange(len(keys[0]))
-    for key in keys:  # stable sorts, least significant first: lexicographic
+    order = np.argsort(keys[0], kind="stable")
+    for key in keys[1:]:  # stable sorts, least significant first: lexicographic
         order = order[np.argsort(key[order], kind="stable")]
     first = np.zeros(len(order), dtype=bool)
     first[:1] = True
@@ -392,9 +438,11 @@ def _check_solid(path: Path, vertices: np.ndarray) -> None:
     if len(vertices) < 4:
         raise GeometryError(f"{path}: only {len(vertices)} distinct vertices, not a solid")
     centred = vertices - vertices.mean(axis=0)
-    size = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    size = float(np.linalg.norm(hi - lo))
     _, _, axes = np.linalg.svd(centred.T @ centred)
-    extents = np.ptp(centred @ axes.T, axis=0)  # along the principal axes, widest first
+    lo, hi = bounds(centred @ axes.T)
+    extents = hi - lo  # along the principal axes, widest first
     if extents[1] <= FLAT_TOL * size:
         raise GeometryError(f"{path}: all vertices lie on one line, not a solid")
     if extents[2] <= FLAT_TOL * size:
@@ -406,7 +454,8 @@ _INSIDE_OUT = "every triangle was wound inwards; read them reversed"
 
 def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
     p = vertices - vertices.mean(axis=0)
-    return float(np.einsum("ij,ij->", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))) / 6.0
+    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    return float(np.einsum("ij,ij->", a, cross(b, c))) / 6.0
 
 
 def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
@@ -419,7 +468,10 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     of one piece; each piece keeps the winding of most of its triangles, and (``whole``:
     the mesh is one body) the whole mesh is turned if it then encloses negative volume.
     Several bodies are turned one by one (``bodies.check_bodies``).
-    Returns (faces, note or None).
+    Returns (faces, note or None, (watertight, consistent)), the last two as trimesh's
+    ``is_watertight`` and ``is_winding_consistent`` define them for the returned faces:
+    every edge joins exactly two triangles; the two triangles of every edge that joins
+    exactly two traverse it in opposite directions.
     """
     n = len(faces)
     directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
@@ -430,11 +482,15 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     key = undirected[order]
     closed = len(key) % 2 == 0 and np.array_equal(key[0::2], key[1::2]) and np.all(key[2::2] != key[1:-1:2])
     if not closed:  # some edge does not join exactly two triangles
-        return faces, None
+        start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+        pair = start[np.diff(np.append(start, len(key))) == 2]  # edges of exactly two
+        return faces, None, (False, bool(np.all(directed[order[pair], 0] != directed[order[pair + 1], 0])))
     a, b = order[0::2], order[1::2]  # the two half-edges of every edge
     agree = directed[a, 0] != directed[b, 0]  # opposite directions: consistent
     if agree.all():
-        return (faces[:, ::-1], _INSIDE_OUT) if whole and _signed_volume(faces, vertices) < 0 else (faces, None)
+        if whole and _signed_volume(faces, vertices) < 0:
+            return faces[:, ::-1], _INSIDE_OUT, (True, True)
+        return faces, None, (True, True)
     ta, tb = owner[a], owner[b]
     # Node t is (triangle t, as wound), node t + n is (triangle t, flipped).
     src = np.concatenate([ta, ta + n])
@@ -442,7 +498,7 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     dst = np.concatenate([dst, np.where(agree, tb + n, tb)])
     _, label = components(2 * n, src, dst)
     if np.any(label[:n] == label[n:]):
-        return faces, None  # non-orientable (a Moebius-like surface): leave it to the hull
+        return faces, None, (True, False)  # non-orientable (a Moebius-like surface): leave it to the hull
     _, piece = components(n, ta, tb)
     root = np.zeros(piece.max() + 1, dtype=np.int64)
     root[piece[::-1]] = np.arange(n)[::-1]  # the first triangle of every piece
@@ -454,8 +510,8 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     if whole and _signed_volume(np.where(flip[:, None], faces[:, ::-1], faces), vertices) < 0:
         flip = ~flip
     if not flip.any():
-        return faces, None
+        return faces, None, (True, True)
     out = np.where(flip[:, None], faces[:, ::-1], faces)
     if flip.all():
-        return out, _INSIDE_OUT
-    return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours"
+        return out, _INSIDE_OUT, (True, True)
+    return out, f"re-oriented {int(flip.sum())} of {n} triangles wound against their neighbours", (True, True)
