@@ -22,6 +22,7 @@ from .digraph import strong_components, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .vectors import cross as _rows_cross
+from .vectors import unique_rows
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
 #: integrates fourth powers of the coordinates, which overflow float64 beyond about 1e76.
@@ -189,20 +190,6 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
         edge_ends=edge_ends[eorder],
         size=size,
     )
-
-
-def unique_rows(a: np.ndarray) -> tuple:
-    """(rows, inverse): the distinct rows of the 2-D float array ``a`` in lexicographic
-    order and, per row of ``a``, the index of its row there: ``np.unique(a, axis=0,
-    return_inverse=True)`` for finite values, by one lexsort (numpy's sorts a structured
-    view of the rows, several times slower)."""
-    order = np.lexsort(a.T[::-1])
-    s = a[order]
-    first = np.ones(len(s), dtype=bool)
-    first[1:] = np.any(s[1:] != s[:-1], axis=1)
-    inverse = np.empty(len(a), dtype=np.int64)
-    inverse[order] = np.cumsum(first) - 1
-    return s[first], inverse
 
 
 def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:

@@ -47,8 +47,9 @@ from .angles import Transitions, edge_geometry
 from .classes import ClassHierarchy, Projector
 from .cover import SetCover, from_bits, to_bits
 from .digraph import adjacency
-from .hull import Faces, unique_rows
+from .hull import Faces
 from .spectrum import Spectrum
+from .vectors import unique_rows
 
 #: The COM tolerance when the catalog does not set one: 1 % of the part's size (its
 #: diameter), about what density variation, inserts and CAD-versus-made differences give.

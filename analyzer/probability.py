@@ -28,7 +28,7 @@ from . import markov
 from .angles import Transitions
 from .classes import ClassHierarchy
 from .cover import from_bits, to_bits
-from .digraph import strong_components
+from .digraph import strong_components, unique_keys
 from .drop import DROP_MODEL, Drop, drop
 from .feeder import Feeder
 from .frozen import ReadOnlyArrays
@@ -277,7 +277,7 @@ def _closure(label: np.ndarray, own: list, src, dst) -> list:
     each component done once its successors are)."""
     n_comp = len(own)
     a, b = np.asarray(label)[src].astype(np.int64), np.asarray(label)[dst].astype(np.int64)
-    key = np.unique(a[a != b] * n_comp + b[a != b])
+    key = unique_keys(a[a != b] * n_comp + b[a != b])
     ptr = np.searchsorted(key // n_comp, np.arange(n_comp + 1)).tolist()
     succ = (key % n_comp).tolist()
     done = [None] * n_comp

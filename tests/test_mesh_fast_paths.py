@@ -1,5 +1,5 @@
 """The loader's, hull's and centre of mass's shortcuts against what they stand for:
-numpy's ``np.unique`` and column extremes (digraph.unique_keys, hull.unique_rows,
+numpy's ``np.unique`` and column extremes (digraph.unique_keys, vectors.unique_rows,
 hull.bounds), trimesh's own watertight and winding checks (the answers meshio.load_mesh
 leaves in the mesh's cache) and trimesh's volume and centre of mass
 (mass.volume_and_centre).  Equal bit for bit: every part document must stay
@@ -11,9 +11,10 @@ import pytest
 import trimesh
 
 from analyzer.digraph import unique_keys
-from analyzer.hull import bounds, hull_faces, unique_rows
+from analyzer.hull import bounds, hull_faces
 from analyzer.mass import volume_and_centre
 from analyzer.meshio import load_mesh
+from analyzer.vectors import unique_rows
 from badfiles import box_triangles, l_bracket_triangles, write_binary_stl, write_obj
 
 MESHES = Path(__file__).parent / "meshes"
