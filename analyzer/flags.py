@@ -22,7 +22,7 @@ from .recommend import pose_target, problems
 #: Every flag code, in the order flags are listed.  Extend, never rename.
 CODES = ("analysis_failed", "no_single_face", "target_unreachable", "window_too_narrow",
          "tilt_too_steep", "too_many_wobbles", "com_estimated", "search_inexact", "no_single_pose", "fragile_com",
-         "slow_to_settle", "low_yield")
+         "slow_to_settle", "low_yield", "fails_in_simulation")
 
 
 def _faces(ids) -> str:
@@ -86,6 +86,25 @@ def part_flags(doc: dict) -> list:
     flags = [f for f in flags if f is not None]
     flags.sort(key=lambda f: CODES.index(f[0]))
     return [{"code": c, "reason": r} for c, r in flags]
+
+
+def simulation_flag(doc: dict) -> dict | None:
+    """The flag of a document whose ``simulation`` (a catalog run's ``--simulate``) ended as
+    planned from a smaller share of its starts than the feeder's ``min_yield``, or None."""
+    sim = doc.get("simulation")
+    if not sim or sim.get("success_rate") is None:
+        return None
+    min_yield = doc["feeder"]["min_yield"]
+    if sim["success_rate"] >= min_yield:
+        return None
+    failed = [s["start"] for s in sim["per_start"] if not s["success"]]
+    outside = f"; {sim['wobbles_outside_model']} of its {sim['wobbles']} wobbles left the model's transitions" \
+        if sim["wobbles_outside_model"] else ""
+    return {"code": "fails_in_simulation",
+            "reason": f"replayed in {sim['engine']} ({sim['wobbles_per_step']} wobbles a step), the recommended "
+                      f"strategy ended as planned from {sim['success']} of {sim['starts']} starts "
+                      f"({percent(sim['success_rate'])}), below the feeder's minimum yield of {percent(min_yield)}; "
+                      f"it failed from faces {_faces(failed)}{outside}"}
 
 
 def _fragile(doc: dict, best: dict) -> str | None:

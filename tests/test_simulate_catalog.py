@@ -8,6 +8,7 @@ from pathlib import Path
 from analyzer.catalog import load_catalog
 from analyzer.cli import main
 from analyzer.cache import cache_key
+from analyzer.flags import CODES, simulation_flag
 from analyzer.pipeline import _task, run_catalog
 from analyzer.results import read_summary
 
@@ -44,6 +45,29 @@ def test_simulate_flagged_replays_only_the_flagged_parts(tmp_path):
     rows = {r["part"]: r for r in read_summary(out)}
     assert float(rows["wedge"]["sim_success"]) == sim["success_rate"]
     assert rows["brick"]["sim_success"] == ""
+    codes = [f["code"] for f in wedge["flags"]]
+    assert ("fails_in_simulation" in codes) == (sim["success_rate"] < wedge["feeder"]["min_yield"])
+    assert codes == sorted(codes, key=CODES.index)
+
+
+def _simulated(success, starts=4, outside=0):
+    per = [{"start": f, "success": f >= starts - success} for f in range(starts)]
+    return {"feeder": {"min_yield": 0.99}, "flags": [],
+            "simulation": {"engine": "mujoco", "wobbles_per_step": 40, "starts": starts, "success": success,
+                           "success_rate": success / starts, "per_start": per, "wobbles": 160,
+                           "wobbles_outside_model": outside}}
+
+
+def test_a_plan_that_fails_in_the_simulator_is_flagged_with_the_starts_it_failed_from():
+    flag = simulation_flag(_simulated(success=1, outside=3))
+    assert flag["code"] == "fails_in_simulation"
+    assert "from 1 of 4 starts (25 %), below the feeder's minimum yield of 99 %" in flag["reason"]
+    assert "failed from faces {0, 1, 2}" in flag["reason"] and "3 of its 160 wobbles" in flag["reason"]
+    assert simulation_flag(_simulated(success=4)) is None  # every start ended as planned
+    doc = _simulated(success=3)
+    doc["feeder"]["min_yield"] = 0.7
+    assert simulation_flag(doc) is None  # 75 % is enough for this feeder
+    assert simulation_flag({"feeder": {"min_yield": 0.99}, "simulation": None}) is None
 
 
 def test_plain_run_has_no_simulation_and_unchanged_cache_keys(tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..analyze import PartPlan
+from ..flags import simulation_flag
 from ..meshio import load_mesh
 
 MODES = ("none", "flagged", "all")
@@ -38,3 +39,6 @@ def add_simulation(doc: dict, plan: PartPlan, task: dict, elapsed_s: float) -> N
     if gif is not None and result.starts and Path(gif).is_file():
         out["animation"] = Path(gif).name  # beside the part's page and document
     doc["simulation"] = out
+    flag = simulation_flag(doc)
+    if flag is not None:  # the last of flags.CODES: the flags stay in that order
+        doc["flags"] = doc["flags"] + [flag]
