@@ -378,13 +378,14 @@ class _QuasiStatic:
             first, count, wide_start, wide_width = self.sectors[key]
             face = np.repeat(np.arange(len(count)), count)
             # Face f's sectors at f * 4 pi + start, once more at + 2 pi: ascending per face,
-            # the faces' runs apart.
-            keys = np.concatenate([face * 2 * TWO_PI + wide_start, face * 2 * TWO_PI + wide_start + TWO_PI])
+            # the faces' runs apart (a start np.mod rounded up to 2 pi counts as 0).
+            start = np.where(wide_start >= TWO_PI, wide_start - TWO_PI, wide_start)
+            keys = np.concatenate([face * 2 * TWO_PI + start, face * 2 * TWO_PI + start + TWO_PI])
             order = np.argsort(keys, kind="stable")
             widest = np.zeros(len(count))
             np.maximum.at(widest, face, wide_width)
-            self._sorted[key] = (keys[order], np.concatenate([np.arange(len(face))] * 2)[order], widest)
-        keys, rows, widest = self._sorted[key]
+            self._sorted[key] = (keys[order], np.concatenate([np.arange(len(face))] * 2)[order], widest, face)
+        keys, rows, widest, row_face = self._sorted[key]
         first, count = self.sectors[key][:2]
         f, a, w = items.face, items.start, items.width
         span = widest[f] + w + 2 * _WINDOW_MARGIN
@@ -397,8 +398,9 @@ class _QuasiStatic:
         item = np.repeat(np.arange(len(items)), size)
         at = np.arange(len(item)) - np.repeat(np.cumsum(size) - size, size)
         row = np.where(whole[item], first[f][item] + at, rows[np.minimum(lo[item] + at, len(rows) - 1)])
-        order = np.lexsort((row, item))
-        return item[order], row[order]
+        mine = row_face[row] == f[item]  # (a window's margin can reach a neighbouring face's run)
+        order = np.lexsort((row[mine], item[mine]))
+        return item[mine][order], row[mine][order]
 
     def _cut(self, items: _Items, item, c, v, dst, gain, k, a) -> tuple:
         """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item): the

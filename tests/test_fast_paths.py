@@ -198,6 +198,49 @@ def test_wobble_sector_filter_matches_every_pair(part, monkeypatch):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_near_pairs_are_the_meeting_pairs_of_every_pair(seed):
+    """On a 150-sided cylinder's end faces, the bisection's pairs are exactly the pairs of
+    every item with every edge whose widened sectors its arc meets, in the same order, for
+    arcs anywhere on the circle (at 0, just below 2 pi, wide, tiny) and sectors whose start
+    lies at 0 or was rounded up to 2 pi."""
+    import trimesh
+
+    from analyzer.wobble import _Items
+
+    mesh = trimesh.creation.cylinder(radius=1.0, height=1.5, sections=150)
+    plan = analyze_part(mesh, com=(0.3, -0.2, 0.4))
+    qs = _QuasiStatic(tips(plan.faces, plan.com, plan.transitions.stable), plan.probabilities.drop.settles_on)
+    caps = np.flatnonzero([len(p) > 100 for p in plan.faces.polygons])
+    rng = np.random.default_rng(seed)
+    n = 400
+    start = np.concatenate([[0.0, TWO_PI - 1e-12, 1e-13], rng.uniform(0, TWO_PI, n - 3)])
+    width = np.concatenate([[0.3, 0.3, 3.0], rng.choice([1e-9, 0.01, 0.5, 3.1], n - 3)])
+    face = np.where(np.arange(n) % 2 == 0, rng.choice(caps, n), rng.integers(0, plan.faces.n, n))  # also the sides
+    face[:3] = caps[0] + 1 if caps[0] + 1 < plan.faces.n else caps[0] - 1  # a cap's neighbour in id order
+    items = _Items(np.arange(n), face, start, width, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, 0), int))
+    for key in ("now", "exit", "entry"):
+        first, count, wide_start, wide_width = qs.sectors[key]
+        if not count[caps].max() > 16:
+            continue
+        row_ids = np.arange(len(wide_start))
+        wide_start = np.where(row_ids % 7 == 0, 0.0, np.where(row_ids % 11 == 0, TWO_PI, wide_start))
+        qs.sectors[key] = (first, count, wide_start, wide_width)
+        qs._sorted.pop(key, None)
+        # Arcs whose window starts at 0 on the face after a cap (where a cap's copy of a
+        # start rounded up to 2 pi would fall, but for the rounding rule).
+        nb = face[0]
+        if count[nb]:
+            items.start[:2] = wide_width[first[nb]:first[nb] + count[nb]].max() + np.array([0.0, 5e-8])
+        got = qs._pairs(items, key)
+        item, row = _all_pairs(qs, items, key)
+        c, v = qs.sectors[key][2][row], qs.sectors[key][3][row]
+        a, w = items.start[item], items.width[item]
+        meet = (np.mod(c - a, TWO_PI) < w) | (np.mod(a - c, TWO_PI) < v)
+        assert len(got[0]) > 0
+        assert np.array_equal(got[0], item[meet]) and np.array_equal(got[1], row[meet]), key
+
+
 @pytest.mark.parametrize("part", ["round.stl", "plate_holes.STL", "polytope-0", "polytope-1"])
 def test_reach_bits_match_plain_reachability(part):
     """The kernel check's reachability bitsets (the condensation's closure) against a plain
