@@ -230,7 +230,11 @@ def test_sigterm_to_the_main_process_ends_the_whole_tree(tmp_path):
         proc.send_signal(signal.SIGTERM)  # the main process only
         assert proc.wait(timeout=120) == 143
         err = proc.stderr.read()
-        assert err.endswith("analyzer: terminated (SIGTERM); finished parts are kept, run again to resume\n"), err
+        # (joblib's resource tracker, a process of its own, may warn on the same stderr after
+        # the message that a semaphore the ended workers held is already gone: not ours)
+        ours = "".join(line for line in err.splitlines(keepends=True)
+                       if "resource_tracker" not in line and "warnings.warn(" not in line)
+        assert ours.endswith("analyzer: terminated (SIGTERM); finished parts are kept, run again to resume\n"), err
         assert "Traceback" not in err
         wait_for(lambda: not any(process_running(p) for p in tree), f"the run's processes {sorted(tree)} to end")
     finally:
