@@ -157,7 +157,7 @@ def test_flags_slow_to_settle_and_low_yield(coin):
     assert list(flags) == ["slow_to_settle", "low_yield"]
     assert f"needs {reps} wobbles" in flags["slow_to_settle"] and f"limit of {reps - 1}" in flags["slow_to_settle"]
     assert "99.99 %" in flags["low_yield"]
-    assert CODES[-2:] == ("slow_to_settle", "low_yield")
+    assert CODES[-3:] == ("slow_to_settle", "low_yield", "fails_in_simulation")  # appended as they came
     doc["feeder"]["max_repetitions"] = reps
     doc["feeder"]["min_yield"] = 0.99
     assert part_flags(doc) == []
