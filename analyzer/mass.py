@@ -42,7 +42,8 @@ def volume_and_centre(mesh: trimesh.Trimesh) -> tuple[float, np.ndarray]:
     only the volume integral and its first moments, none of the second moments of the
     inertia tensor, and without trimesh's caches (the triangles and their cross products
     are not kept).  A mesh whose centre of mass was set by hand gives that one."""
-    if mesh._data.data.get("center_mass") is not None:  # what mass_properties reads
+    data = getattr(getattr(mesh, "_data", None), "data", None)  # trimesh's own arrays (private)
+    if not hasattr(data, "get") or data.get("center_mass") is not None:  # set by hand, or another trimesh
         return float(mesh.volume), np.asarray(mesh.center_mass, dtype=np.float64)
     # The triangles' corners, first, second and third each in contiguous rows (np.take
     # gathers rows several times faster than indexing), and their cross products

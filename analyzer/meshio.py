@@ -362,8 +362,11 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
     # trimesh's own checks would find what _orient found (check_bodies turns whole bodies,
     # which keeps the winding of every edge), so its cache is given the answers instead
     # of sorting the edges again.
-    mesh._cache["is_watertight"] = watertight
-    mesh._cache["is_winding_consistent"] = consistent
+    try:  # (a private cache: a trimesh without it just sorts them itself)
+        mesh._cache["is_watertight"] = watertight
+        mesh._cache["is_winding_consistent"] = consistent
+    except (AttributeError, TypeError):
+        pass
     return mesh
 
 

@@ -185,3 +185,14 @@ def test_snap_keeps_columns_with_nothing_to_chain():
         clouds.append(v)
     for v in clouds:
         assert np.array_equal(_snap(v, MERGE_TOL).view(np.uint64), chained(v, MERGE_TOL).view(np.uint64))
+
+
+def test_volume_and_centre_falls_back_to_trimesh_without_its_private_arrays():
+    """A trimesh whose meshes keep their arrays elsewhere: its own volume and centre of mass."""
+    from types import SimpleNamespace
+
+    mesh = trimesh.creation.box((1.0, 2.0, 3.0))
+    mesh.apply_translation((1.0, 0.0, 0.0))
+    stand_in = SimpleNamespace(volume=mesh.volume, center_mass=mesh.center_mass)  # no _data
+    volume, centre = volume_and_centre(stand_in)
+    assert volume == mesh.volume and np.array_equal(centre, mesh.center_mass)
