@@ -21,7 +21,7 @@ from scipy.spatial import ConvexHull, QhullError
 from .digraph import strong_components, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
-from .vectors import cross as _rows_cross
+from .vectors import cross as _cross
 from .vectors import unique_rows
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
@@ -67,7 +67,7 @@ class Faces(ReadOnlyArrays):
             a = rel[0]
             # The fan's cross products at once (np.cross's arithmetic, so the same bits);
             # the sums stay in order, one tetrahedron at a time.
-            for b, c, bc in zip(rel[1:-1], rel[2:], _rows_cross(rel[1:-1], rel[2:])):
+            for b, c, bc in zip(rel[1:-1], rel[2:], _cross(rel[1:-1], rel[2:])):
                 v = np.dot(a, bc) / 6.0
                 volume += v
                 total += v * (a + b + c) / 4.0
@@ -144,7 +144,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     verts = hull.points * size + centre
     # np.take gathers rows several times faster than indexing (the same copies).
     a, b, c = np.take(verts, tri.T, axis=0)
-    cross = _rows_cross(b - a, c - a)
+    cross = _cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
     tri_area = 0.5 * np.linalg.norm(cross, axis=1)
     # A face's normal is its vector area's direction, and its plane the one through its
@@ -218,7 +218,7 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     keys = np.stack([codes // width, codes % width], axis=1)
     inv = np.concatenate([inv.ravel(), inv.ravel()])
     pts = np.concatenate([pa, pb])
-    direction = _rows_cross(normals[keys[:, 0]], normals[keys[:, 1]])
+    direction = _cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
     order = np.lexsort((t, inv))
     starts = np.searchsorted(inv[order], np.arange(len(keys)))
@@ -266,17 +266,11 @@ def _polygon(pts, n):
     return pts[np.argsort(ang)]
 
 
-def _cross(a, b) -> np.ndarray:
-    """a x b of two 3-vectors, as np.cross computes it (the same products and differences,
-    so the same bits) without its per-call overhead."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def _plane_basis(normals):
     axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    u = _rows_cross(normals, axis)
+    u = _cross(normals, axis)
     u /= np.linalg.norm(u, axis=1)[:, None]
-    return u, _rows_cross(normals, u)
+    return u, _cross(normals, u)
 
 
 def _face_order(areas: np.ndarray, normals: np.ndarray) -> np.ndarray:

@@ -34,6 +34,7 @@ from scipy.spatial import cKDTree
 
 from .frozen import ReadOnlyArrays
 from .hull import Faces
+from .vectors import cross
 
 #: Hulls of at most this many faces find a moved normal's nearest faces in the full
 #: distance matrix (a few numpy calls) instead of a KD-tree (whose build and queries cost
@@ -156,7 +157,7 @@ class _Geometry:
                  - np.searchsorted(self._sorted_h, h - self.length, side="left"))
         ranked = decent[np.lexsort((decent, -self.areas[decent], count))]
         a = int(ranked[0])
-        sines = np.linalg.norm(_cross(self.normals, self.normals[a]), axis=1)
+        sines = np.linalg.norm(cross(self.normals, self.normals[a]), axis=1)
         wide = ranked[sines[ranked] >= 0.5]
         if len(wide):
             return a, int(wide[0])
@@ -186,7 +187,7 @@ class _Geometry:
         # Dot products as stacked matmuls: the arithmetic of the 1-D @ (and norm) per pair.
         e2 = ny - (ny[:, None, :] @ e1[:, :, None])[:, 0] * e1
         e2 /= np.sqrt(e2[:, None, :] @ e2[:, :, None])[:, 0]
-        frames = np.stack([e1, e2, _cross(e1, e2)], axis=2)
+        frames = np.stack([e1, e2, cross(e1, e2)], axis=2)
         if not proper:
             frames[1:, :, 2] *= -1
         return frames[1:] @ frames[0].T
@@ -346,13 +347,6 @@ class _Group:
         rotations = np.array([self.rotations[k] for k in keys]).reshape(-1, 3, 3)
         perms = np.array([self.perms[k] for k in keys], dtype=np.int64).reshape(-1, self.geo.n)
         return rotations, perms
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (3-vectors): np.cross's arithmetic, without its set-up."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def rotation_axes(rotations: np.ndarray) -> list:

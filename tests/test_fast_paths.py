@@ -75,7 +75,7 @@ def test_symmetry_dense_search_matches_the_kd_tree(name, monkeypatch):
 
 
 def test_cross_matches_numpy():
-    from analyzer.symmetry import _cross
+    from analyzer.vectors import cross as _cross  # the one row cross product (hull, symmetry, ...)
     rng = np.random.default_rng(0)
     a, b = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
     assert np.array_equal(_cross(a, b), np.cross(a, b))
