@@ -28,10 +28,10 @@ from .margins import DEFAULT_COM_TOLERANCE, PlanMargins, angle_spread, parse_com
 from .mass import center_of_mass, gyration
 from .meshio import load_mesh
 from .poses import PoseDeclaration, Poses, part_poses
-from .probability import PartProbabilities, Wobbling
+from .probability import DynamicWobbling, PartProbabilities, Wobbling
 from .spectrum import Spectrum, angle_spectrum, margin_tilts
 from .strategy import Planner, Strategy
-from .sweep import wobble_table
+from .sweep import sample_wobbles, wobble_table
 from .symmetry import DEFAULT_TOL as SYMMETRY_TOL
 from .threads import one_blas_thread
 from .wobbles import WobbleGraphs, wobble_graphs
@@ -239,16 +239,20 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
         raise GeometryError("the centre of mass is not finite")
     # The same part, centre of mass and settings: the same transitions and classes.
     same = again is not None and np.array_equal(c, again.com) and params == again.params
-    J = inertia_source = graphs = None
+    J = inertia_source = graphs = rigid = samples = None
     if params.model == "dynamic":
         trans = again.transitions if same else transition_angles(faces, c, "physical", params.stable_tol)
-        J, inertia_source = gyration(mesh, faces, inertia)
+        if again is not None and inertia is None and again.gyration is not None:
+            J, inertia_source = again.gyration, again.inertia_source  # the part's own, not its hull's
+        else:
+            J, inertia_source = gyration(mesh, faces, inertia)
         if same:
             graphs = again.wobbles
         else:
             rigid = rigid_part(faces, c, J, params.restitution, params.stable_tol)
             resting_ids = np.flatnonzero(trans.stable)
-            graphs = wobble_graphs(wobble_table(rigid, resting_ids), faces.n, resting_ids,
+            samples = sample_wobbles(rigid, resting_ids)
+            graphs = wobble_graphs(wobble_table(rigid, resting_ids, samples), faces.n, resting_ids,
                                    np.radians(params.angle_tol_deg))
         spectrum = _dynamic_spectrum(graphs, trans.angle, feeder.max_tilt)
         hier = graphs
@@ -313,17 +317,26 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     # -- how often and how long (probability.py): each used action's tilt, chosen inside the
     # robust window to settle the part fastest (before the margins, which are those of these
     # tilts), then the drop distribution and every strategy's odds, the margins' robust
-    # alternatives too.  (Its kernel is the quasi-static one: none for the dynamic model.)
+    # alternatives too.  The dynamic model's kernel follows its falls; its tilts are its
+    # spectrum's, chosen against momentum.
     wobbling = None
-    if graphs is None:
-        try:
-            # Planned again with the same centre of mass (another feeder): the same drop
-            # model and kernels.
-            wobbling = _WOBBLINGS[again].for_feeder(feeder) if same and again in _WOBBLINGS \
-                else Wobbling(faces, trans, c, feeder)
+    try:
+        # Planned again with the same centre of mass (another feeder): the same drop
+        # model and kernels.
+        if same and again in _WOBBLINGS:
+            wobbling = _WOBBLINGS[again].for_feeder(feeder)
+        elif graphs is None:
+            wobbling = Wobbling(faces, trans, c, feeder)
+        else:
+            if samples is None:  # the same part again, whose probabilities had failed
+                rigid = rigid_part(faces, c, J, params.restitution, params.stable_tol)
+                samples = sample_wobbles(rigid, np.flatnonzero(trans.stable))
+            wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
+        if graphs is None:
             spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
-        except GeometryError as exc:
-            warnings.append(f"no drop or wobble probabilities: {exc}")
+    except GeometryError as exc:
+        wobbling = None
+        warnings.append(f"no drop or wobble probabilities: {exc}")
 
     # -- centre-of-mass margins of every strategy above, faces' and poses' (margins.py): tilts
     # set exactly, and off by half the feeder's tilt accuracy.  (They follow the quasi-static
@@ -339,6 +352,7 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
             reported += [a for a in (margins.alternative(s) for s in reported) if a is not None]
         probabilities = wobbling.probabilities(spectrum, hier, reported,
                                                None if initial is None else planner.decode(init_bits))
+        warnings += probabilities.notes
 
     plan = PartPlan(
         params=params, faces=faces, com=c, com_source=com_source, warnings=tuple(warnings),

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from . import markov
@@ -30,11 +30,14 @@ from .classes import ClassHierarchy
 from .cover import from_bits, to_bits
 from .digraph import strong_components, unique_keys
 from .drop import DROP_MODEL, Drop, drop
+from .dynamics import RigidPart, rigid_part
 from .feeder import Feeder
 from .frozen import ReadOnlyArrays
 from .hull import Faces
 from .spectrum import Spectrum, choose_tilt, tilt_candidates, with_tilts
-from .wobble import kernel, kernel_of, moves_at, tilted_landing, tips
+from .sweep import ROLLS_AWAY, Samples, sample_wobbles, wobble_kernels
+from .wobble import kernel, kernel_from, kernel_of, moves_at, tilted_landing, tips
+from .wobbles import WobbleGraphs
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +103,8 @@ class PartProbabilities(ReadOnlyArrays):
     tilts:        ((action, tilt in radians), ...) chosen for the actions the strategies use.
     strategies:   ((actions, StrategyOdds), ...) per reported strategy.
     check:        the kernel against the planner's graphs.
+    notes:        what the plan's warnings should say of the odds.
+    wobble_model: the kernel's model: "quasi-static" (``wobble.py``) or "dynamic" (``sweep.py``).
     """
 
     drop: Drop
@@ -107,6 +112,8 @@ class PartProbabilities(ReadOnlyArrays):
     tilts: tuple
     strategies: tuple
     check: KernelCheck
+    notes: tuple = ()
+    wobble_model: str = "quasi-static"
 
     def odds(self, actions) -> StrategyOdds:
         return dict(self.strategies)[tuple(actions)]
@@ -200,10 +207,79 @@ class Wobbling:
             return memo[actions]
 
         per = {tuple(s.actions): odds(tuple(s.actions)) for s in strategies}
-        check = kernel_check(hierarchy, self.transitions, spectrum.level_of, stable, self.settle,
-                             {k: self.made[t] for k, t in self.chosen.items()})
+        check = self._kernel_check(hierarchy, spectrum)
         return PartProbabilities(drop=self.drop, start=start, tilts=tuple(sorted(self.chosen.items())),
                                  strategies=tuple(per.items()), check=check)
+
+    def _kernel_check(self, hierarchy: ClassHierarchy, spectrum: Spectrum) -> KernelCheck:
+        return kernel_check(hierarchy, self.transitions, spectrum.level_of, self.stable, self.settle,
+                            {k: self.made[t] for k, t in self.chosen.items()})
+
+
+class DynamicWobbling(Wobbling):
+    """The dynamic model's wobbles (docs/theory.md, "Probabilities of the dynamic model"):
+    the kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble,
+    falls and impacts included), the drop distribution the quasi-static one, the tilts
+    the dynamic spectrum's (largest margin against its windows' ends and hazards: not
+    chosen here).  A part that rolls away lands as if dropped afresh (the drop
+    distribution), as the planner's graphs let it end on any resting face."""
+
+    def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
+                 part: RigidPart, samples: Samples):
+        self.transitions, self.feeder = transitions, feeder
+        self.stable = np.asarray(transitions.stable)
+        self.drop, _ = drop(faces, com, self.stable)
+        self.settle = self.drop.settles_on
+        self.part, self.samples = part, samples
+        self.made: dict = {}  # tilt -> ((faces, p) of rolling away, kernel, its chain)
+        self.chosen: dict = {}
+
+    def _make(self, tilts) -> None:
+        new = sorted(set(tilts) - set(self.made))
+        landing = _start(self.drop.probability, self.settle, None)
+        lands = np.flatnonzero(landing > 0)
+        for tilt, (src, to, p) in zip(new, wobble_kernels(self.part, self.samples, new)):
+            away = to == ROLLS_AWAY
+            rows = np.concatenate([src[~away], np.repeat(src[away], len(lands))])
+            cols = np.concatenate([to[~away], np.tile(lands, int(away.sum()))])
+            vals = np.concatenate([p[~away], (p[away][:, None] * landing[lands]).ravel()])
+            kern = kernel_from(rows, cols, vals, self.settle)
+            self.made[tilt] = ((src[away], p[away]), kern, markov.Chain(kern, self.stable))
+
+    def probabilities(self, spectrum: Spectrum, hierarchy, strategies, initial) -> PartProbabilities:
+        self.chosen = {k: float(spectrum.tilt[k]) for s in strategies for k in s.actions}
+        out = super().probabilities(spectrum, hierarchy, strategies, initial)
+        notes = []
+        for k, tilt in sorted(self.chosen.items()):
+            faces, p = self.made[tilt][0]
+            if len(faces):
+                which = f"face {faces[0]}" if len(faces) == 1 else f"{len(faces)} faces" if len(faces) > 6 \
+                    else f"faces {', '.join(map(str, faces.tolist()))}"
+                notes.append(f"at {math.degrees(tilt):.2f}° (action {k}) a wobble may roll the part away from "
+                             f"{which} (up to {100 * p.max():.3g} % of wobbles from one); the odds take it to "
+                             f"land as if dropped again")
+        return replace(out, notes=tuple(notes), wobble_model="dynamic")
+
+    def _kernel_check(self, hierarchy, spectrum: Spectrum) -> KernelCheck:
+        """The kernel at each used action's tilt against the action's graph: every move
+        with positive probability an edge of it (``outside_graph``; rolling away lets the
+        part end on any resting face), and per resting face the recurrent faces the chain
+        reaches against F_k({face}) (``differs``: the graph also holds transitions that only
+        a measure-zero set of directions makes)."""
+        graphs: WobbleGraphs = hierarchy
+        outside, differs = [], []
+        for k, tilt in sorted(self.chosen.items()):
+            _, _, chain = self.made[tilt]
+            allowed = set(graphs.edges[k])
+            sub = chain.idx
+            for a, b in zip(sub[chain.rows].tolist(), sub[chain.cols].tolist()):
+                if a != b and (a, b) not in allowed and (a, ROLLS_AWAY) not in allowed:
+                    outside.append((k, a, b))
+            physics = _absorbing(chain)
+            for f in sub.tolist():
+                if graphs.single[k][f] != physics[f]:
+                    differs.append((k, f, tuple(from_bits(graphs.single[k][f])), tuple(from_bits(physics[f]))))
+        return KernelCheck(outside_graph=tuple(sorted(set(outside))), differs=tuple(differs))
 
 
 def _start(dropped: np.ndarray, settle: np.ndarray, initial) -> np.ndarray:
@@ -322,9 +398,17 @@ def drop_distribution(plan) -> np.ndarray:
 
 def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
     """The n x n row-stochastic wobble kernel of a ``PartPlan`` at ``tilt_deg`` degrees:
-    row i is the distribution of the face the part rests on after one wobble from face i
-    (the ``physical`` model's quasi-static wobble, ``wobble.tilted_landing``)."""
+    row i is the distribution of the face the part rests on after one wobble from face i:
+    the plan's model's wobble (``physical`` and ``paper``: the quasi-static one,
+    ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included)."""
     stable = np.asarray(plan.transitions.stable)
+    if plan.params.model == "dynamic":
+        part = rigid_part(plan.faces, plan.com, plan.gyration, plan.params.restitution, plan.params.stable_tol)
+        w = DynamicWobbling(plan.faces, plan.transitions, plan.com, plan.feeder, part,
+                            sample_wobbles(part, np.flatnonzero(stable)))
+        w._make([math.radians(tilt_deg)])
+        k = w.made[math.radians(tilt_deg)][1]
+        return k if isinstance(k, np.ndarray) else k.toarray()
     settle = (plan.probabilities.drop if plan.probabilities is not None
               else drop(plan.faces, plan.com, stable)[0]).settles_on
     t = tips(plan.faces, plan.com, stable)
@@ -362,12 +446,12 @@ def face_fields(probs: PartProbabilities | None, i: int) -> dict:
 
 
 def document_fields(probs: PartProbabilities | None) -> dict:
-    """The part-level fields: the drop model's name, the distribution parts arrive with
+    """The part-level fields: the drop and wobble models' names, the distribution parts arrive with
     (the drop distribution, or conditioned on the initial faces) and the kernel check."""
     if probs is None:
-        return {"drop_model": None, "start_distribution": None, "kernel_check": None}
+        return {"drop_model": None, "wobble_model": None, "start_distribution": None, "kernel_check": None}
     c = probs.check
-    return {"drop_model": DROP_MODEL, "start_distribution": _distribution(probs.start),
+    return {"drop_model": DROP_MODEL, "wobble_model": probs.wobble_model, "start_distribution": _distribution(probs.start),
             "kernel_check": {"outside_graph": [list(x) for x in c.outside_graph],
                              "differs": [[k, f, list(g), list(p)] for k, f, g, p in c.differs]}}
 

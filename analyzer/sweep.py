@@ -35,6 +35,13 @@ DIRECTIONS = 720
 PSI_TOL = 1e-7
 #: New directions per boundary and round of refinement (1: bisection, the fewest in all).
 REFINE = 1
+#: The wobble kernel's boundaries between outcomes are narrowed to this width (radians):
+#: each then moves a probability by at most KERNEL_PSI_TOL / (4 pi), far below the 1e-9
+#: the documents round to.
+KERNEL_PSI_TOL = 1e-10
+#: New directions per kernel boundary and round: 16 pieces a round, so the few boundaries
+#: need a third of bisection's rounds (a round's cost is mostly per stage, not per direction).
+KERNEL_REFINE = 15
 #: Nudge off a corner direction (radians), each side.
 CORNER_NUDGE = 1e-9
 #: "From flat": the lower end of the intervals of stage 0.
@@ -72,7 +79,7 @@ def directions(part: RigidPart, face: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
-class _Samples:
+class Samples:
     """Simulated directions: per sample its start face, psi and signature; per stage row
     (sorted by sample, then tilt) its sample, start tilt and final face."""
 
@@ -84,7 +91,7 @@ class _Samples:
     stage_final: np.ndarray
 
 
-def simulate(part: RigidPart, face, psi, bases) -> _Samples:
+def simulate(part: RigidPart, face, psi, bases) -> Samples:
     """Whole wobbles (rise to 90 degrees, and the descent from every stage) for start faces
     ``face`` and directions ``psi`` in their faces' ``bases`` ({face: (2, 3)})."""
     face = np.asarray(face, dtype=np.int64)
@@ -104,43 +111,109 @@ def simulate(part: RigidPart, face, psi, bases) -> _Samples:
         has = count > s
         row = order[starts[has] + s]
         sig[has] = (sig[has] * np.uint64(0x100000001B3)) ^ (desc[row] + np.uint64(s + 1)) ^ final[row].astype(np.uint64)
-    return _Samples(face=face, psi=psi, sig=sig, stage_of=up.pid, stage_phi=up.phi, stage_final=final)
+    return Samples(face=face, psi=psi, sig=sig, stage_of=up.pid, stage_phi=up.phi, stage_final=final)
 
 
-def _concat(a: _Samples, b: _Samples) -> _Samples:
+def _concat(a: Samples, b: Samples) -> Samples:
     shift = len(a.face)
-    return _Samples(face=np.concatenate([a.face, b.face]), psi=np.concatenate([a.psi, b.psi]),
+    return Samples(face=np.concatenate([a.face, b.face]), psi=np.concatenate([a.psi, b.psi]),
                     sig=np.concatenate([a.sig, b.sig]), stage_of=np.concatenate([a.stage_of, b.stage_of + shift]),
                     stage_phi=np.concatenate([a.stage_phi, b.stage_phi]),
                     stage_final=np.concatenate([a.stage_final, b.stage_final]))
 
 
-def wobble_table(part: RigidPart, resting) -> WobbleTable:
-    """The one-wobble transitions of every face in ``resting`` (face ids)."""
-    resting = [int(f) for f in resting]
+def sample_wobbles(part: RigidPart, resting) -> Samples:
+    """Whole wobbles from every face in ``resting`` (face ids) over ``directions``, every
+    boundary between signatures narrowed to PSI_TOL: what ``wobble_table`` and
+    ``wobble_kernels`` are read from."""
     bases, faces, psis = {}, [], []
-    for f in resting:
+    for f in (int(f) for f in resting):
         bases[f], psi = directions(part, f)
         faces.append(np.full(len(psi), f))
         psis.append(psi)
-    if not resting:
+    if not faces:
+        none = np.zeros(0, dtype=np.int64)
+        return Samples(face=none, psi=none * 0.0, sig=none.astype(np.uint64), stage_of=none,
+                       stage_phi=none * 0.0, stage_final=none)
+    samples = simulate(part, np.concatenate(faces), np.concatenate(psis), bases)
+    return _refine(part, samples, bases, lambda s: s.sig[None], PSI_TOL, REFINE)
+
+
+def wobble_table(part: RigidPart, resting, samples: Samples | None = None) -> WobbleTable:
+    """The one-wobble transitions of every face in ``resting`` (face ids), from
+    ``samples`` (``sample_wobbles`` of the same faces) if given."""
+    if samples is None:
+        samples = sample_wobbles(part, resting)
+    if not len(samples.face):
         empty = np.zeros(0)
         return WobbleTable(face=empty.astype(np.int64), outcome=empty.astype(np.int64), lo=empty, hi=empty)
-    samples = simulate(part, np.concatenate(faces), np.concatenate(psis), bases)
+    order = np.lexsort((samples.psi, samples.face))
+    return _intervals(samples, order, _next_in_face(samples.face[order]))
+
+
+def outcomes_at(samples: Samples, tilts) -> np.ndarray:
+    """(len(tilts), samples): the face a wobble up to each tilt (radians) ends on once the
+    table is flat again (ROLLS_AWAY: it rolls away): that of the last stage started by the
+    tilt, a stage lasting [its start, the next one's)."""
+    so, phi, fin = samples.stage_of, samples.stage_phi, samples.stage_final
+    out = np.empty((len(tilts), len(samples.face)), dtype=np.int64)
+    for r, tilt in enumerate(tilts):
+        # Stage rows are sorted by (sample, tilt): the stages started form a prefix of each.
+        started = phi <= tilt
+        last = started & np.r_[(so[1:] != so[:-1]) | ~started[1:], True]
+        out[r, so[last]] = fin[last]
+    return out
+
+
+def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
+    """Per tilt (radians), the one-wobble distribution from every face of ``samples``
+    (``sample_wobbles``), the downhill direction uniform on the circle: rows (face,
+    outcome, p) sorted by (face, outcome), p the share of directions whose wobble up to the
+    tilt ends on outcome (ROLLS_AWAY: rolls away).  Between neighbouring directions whose
+    outcome differs the boundary is narrowed to KERNEL_PSI_TOL and its arc split evenly;
+    like the table, this assumes no run of directions narrower than the grid step hides
+    between two directions with the same outcome."""
+    tilts = [float(t) for t in tilts]
+    if not len(samples.face):
+        none = np.zeros(0, dtype=np.int64)
+        return [(none, none, none * 0.0) for _ in tilts]
+    bases = {f: directions(part, f)[0] for f in np.unique(samples.face).tolist()}
+    samples = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), KERNEL_PSI_TOL, KERNEL_REFINE)
+    order = np.lexsort((samples.psi, samples.face))
+    f, psi = samples.face[order], samples.psi[order]
+    nxt = _next_in_face(f)
+    gap = np.mod(psi[nxt] - psi, 2 * np.pi)
+    total = np.bincount(f, gap, part.n)
+    out = []
+    for o in outcomes_at(samples, tilts)[:, order]:
+        # The arc from each direction to the next goes to its outcome, or half to each.
+        same = o == o[nxt]
+        arc = np.where(same, gap, 0.5 * gap)
+        face = np.concatenate([f, f[~same]])
+        to = np.concatenate([o, o[nxt][~same]])
+        key, inverse = np.unique(face * (part.n + 1) + (to + 1), return_inverse=True)
+        p = np.bincount(inverse, np.concatenate([arc, arc[~same]]), len(key))
+        rows = key // (part.n + 1)
+        out.append((rows, key % (part.n + 1) - 1, p / total[rows]))
+    return out
+
+
+def _refine(part: RigidPart, samples: Samples, bases: dict, labels, tol: float, per_round: int) -> Samples:
+    """More samples until neighbouring directions of one face whose ``labels`` (a function
+    of the samples giving (rows, samples) values) differ in any row are at most ``tol``
+    apart: ``per_round`` evenly spaced new directions between each such pair a round."""
     while True:
         order = np.lexsort((samples.psi, samples.face))
-        f, psi, sig = samples.face[order], samples.psi[order], samples.sig[order]
+        f, psi, lab = samples.face[order], samples.psi[order], labels(samples)[:, order]
         nxt = _next_in_face(f)
         gap = np.mod(psi[nxt] - psi, 2 * np.pi)
-        split = (sig != sig[nxt]) & (gap > PSI_TOL)
+        split = np.any(lab != lab[:, nxt], axis=0) & (gap > tol)
         if not split.any():
-            break
-        # REFINE points per boundary and round: one round narrows it REFINE + 1 times.
-        frac = np.arange(1, REFINE + 1) / (REFINE + 1)
+            return samples
+        frac = np.arange(1, per_round + 1) / (per_round + 1)
         mid = (psi[split][:, None] + gap[split][:, None] * frac).ravel()
-        more = simulate(part, np.repeat(f[split], REFINE), np.mod(mid + np.pi, 2 * np.pi) - np.pi, bases)
+        more = simulate(part, np.repeat(f[split], per_round), np.mod(mid + np.pi, 2 * np.pi) - np.pi, bases)
         samples = _concat(samples, more)
-    return _intervals(samples, order, nxt)
 
 
 def _next_in_face(f: np.ndarray) -> np.ndarray:
@@ -152,7 +225,7 @@ def _next_in_face(f: np.ndarray) -> np.ndarray:
     return idx
 
 
-def _intervals(samples: _Samples, order: np.ndarray, nxt: np.ndarray) -> WobbleTable:
+def _intervals(samples: Samples, order: np.ndarray, nxt: np.ndarray) -> WobbleTable:
     """Group sorted samples into runs of one signature (cyclically per face) and turn each
     run's stages into tilt intervals."""
     sig = samples.sig[order]

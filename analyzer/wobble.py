@@ -608,11 +608,17 @@ def kernel_of(m: Moves, stable: np.ndarray, settle: np.ndarray):
     the resting face after one wobble from face i (a part put on an unstable face first
     rolls to ``settle[i]`` with the table flat, then wobbles): a dense array for up to
     DENSE_KERNEL faces, else CSR."""
-    n = len(m.stay)
     rest = np.flatnonzero(stable)
-    rows, cols = np.concatenate([m.src, rest]), np.concatenate([m.face, rest])
-    vals = np.concatenate([m.p, m.stay[rest]])
+    return kernel_from(np.concatenate([m.src, rest]), np.concatenate([m.face, rest]),
+                       np.concatenate([m.p, m.stay[rest]]), settle)
+
+
+def kernel_from(rows, cols, vals, settle: np.ndarray):
+    """The n x n kernel with entries (rows, cols) += vals on the stable faces, a face that
+    is not stable taking the row of ``settle[face]`` (n = len(settle)): dense for up to
+    DENSE_KERNEL faces, else CSR."""
     settle = np.asarray(settle)
+    n = len(settle)
     if n <= DENSE_KERNEL:
         k = np.zeros((n, n))
         np.add.at(k, (rows, cols), vals)

@@ -8,7 +8,7 @@ The parts: every mesh of tests/meshes (default settings, and the paper model wit
 and given initial faces on a few), every part of the demo catalog (as ``analyzer run`` plans
 it: its manifest's settings, feeder and overrides) and generated shapes (the benchmark's
 hull-heavy files, near-spheres, random polytopes, a cylinder, a capsule, the coin, with given
-centres of mass).  Each document is ``serialize.dumps(plan_to_dict(plan))``, advice included.
+centres of mass), and a few of them under the dynamic model.  Each document is ``serialize.dumps(plan_to_dict(plan))``, advice included.
 """
 from __future__ import annotations
 
@@ -46,6 +46,8 @@ def documents(quick: bool, tmp: Path):
         yield f"meshes/{name}-paper-target", _doc(path, params=PlanParams(model="paper"),
                                                   initial=resting[: max(2, len(resting) // 2)].tolist(),
                                                   target=str(int(resting[-1])))
+    for name in ("featuretype.STL", "round.stl"):  # the dynamic model, its kernel included
+        yield f"meshes/{name}-dynamic", _doc(ROOT / "tests" / "meshes" / name, params=PlanParams(model="dynamic"))
     catalog = load_catalog(ROOT / "catalogs" / "demo")
     for spec in catalog.parts:
         if spec.error:
@@ -70,6 +72,8 @@ def documents(quick: bool, tmp: Path):
         yield f"shapes/{name}", _doc(points, com=com)
         if not quick and name in ("coin", "polytope-40-seed2", "near-sphere-252"):
             yield f"shapes/{name}-paper", _doc(points, com=com, params=PlanParams(model="paper"))
+        if not quick and name in ("coin", "polytope-12-seed1"):
+            yield f"shapes/{name}-dynamic", _doc(points, com=com, params=PlanParams(model="dynamic"))
 
 
 def _doc(part, **kwargs) -> str:

@@ -30,7 +30,7 @@ def coin():
 
 def test_document_fields(coin):
     plan, doc = coin
-    assert doc["drop_model"] == "quasi-static"
+    assert doc["drop_model"] == "quasi-static" and doc["wobble_model"] == "quasi-static"
     assert sum(f["drop_probability"] for f in doc["faces"]) == pytest.approx(1.0, abs=1e-8)
     assert all(f["settles_on"] == f["id"] for f in doc["faces"] if f["stable"])
     assert [p for _, p in doc["start_distribution"]] == [f["drop_probability"] for f in doc["faces"]

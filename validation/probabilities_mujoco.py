@@ -1,4 +1,5 @@
-"""Check the drop and wobble probabilities (analyzer/drop.py, analyzer/wobble.py) against a
+"""Check the drop and wobble probabilities (analyzer/drop.py, analyzer/wobble.py, and the
+dynamic model's kernel, analyzer/sweep.py) against a
 rigid-body simulator (MuJoCo), independently of the analyzer's code: MuJoCo decides where a
 dropped or wobbled part comes to rest; the script only counts and compares.
 
@@ -41,7 +42,7 @@ sys.path.insert(0, str(HERE))
 
 from tipping_mujoco import G, SimConfig  # noqa: E402  (the validated contact settings)
 
-from analyzer import analyze_part  # noqa: E402
+from analyzer import PlanParams, analyze_part, wobble_kernel  # noqa: E402
 from analyzer.feeder import Feeder  # noqa: E402
 from analyzer.shapes import box, convex_mesh, prism, random_polytope  # noqa: E402
 from analyzer.wobble import kernel, settled_landing, tilted_landing, tips  # noqa: E402
@@ -73,12 +74,18 @@ def parts() -> list:
     return out
 
 
-def mjcf(hull_vertices: np.ndarray, com: np.ndarray, damping: float, cfg: SimConfig) -> str:
-    verts = " ".join(f"{v:.17g}" for v in hull_vertices.ravel())
+def inertia_about(hull_vertices: np.ndarray, com) -> np.ndarray:
+    """The scene's inertia per unit mass: the uniform solid's, about the given centre of
+    mass (parallel axes), which MuJoCo takes as the body's central inertia."""
     solid = convex_mesh(hull_vertices)
     inertia = solid.moment_inertia / solid.volume  # unit mass, about the solid's centroid
     shift = np.asarray(com) - solid.center_mass
-    inertia = inertia + (shift @ shift * np.eye(3) - np.outer(shift, shift))  # parallel axes, to the COM
+    return inertia + (shift @ shift * np.eye(3) - np.outer(shift, shift))
+
+
+def mjcf(hull_vertices: np.ndarray, com: np.ndarray, damping: float, cfg: SimConfig) -> str:
+    verts = " ".join(f"{v:.17g}" for v in hull_vertices.ravel())
+    inertia = inertia_about(hull_vertices, com)
     full = " ".join(f"{v:.17g}" for v in inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]])
     c = " ".join(f"{v:.17g}" for v in com)
     contact = f'friction="{cfg.friction} 0.005 0.0001" condim="3" solref="{2 * cfg.timestep} 1"'
@@ -287,8 +294,13 @@ def main(argv=None) -> int:
             t = tips(plan.faces, plan.com, plan.transitions.stable)
             s = pr.drop.settles_on
             th = math.radians(tilt)
+            # The dynamic model with the scene's own inertia, at the same tilt.
+            hull = np.unique(np.vstack(plan.faces.polygons), axis=0)
+            dynamic = analyze_part(part.vertices, com=plan.com, params=PlanParams(model="dynamic"),
+                                   feeder=Feeder(max_tilt_deg=90), inertia=inertia_about(hull, plan.com))
             models = {"tilted chain": kernel(t, th, tilted_landing(s), s)[face],
-                      "one tip": kernel(t, th, settled_landing(s), s)[face]}
+                      "one tip": kernel(t, th, settled_landing(s), s)[face],
+                      "dynamic": wobble_kernel(dynamic, tilt)[face]}
             title = f"{name}: wobbles from face {face} at {tilt:.2f}°, {setting}"
         print(table(title, counts, models, unsettled, secs))
     return 0

@@ -230,7 +230,8 @@ def _odds(view: PartView) -> dict | None:
             "per_part": wobbles(best["repetitions"]),
             "expected": best["expected_wobbles"], "cycle": seconds(best["cycle_s"]),
             "wobble_s": f"{view.doc['feeder'].get('wobble_s', 0):g}", "q": view.doc["feeder"].get("settle_probability"),
-            "drop_model": view.doc.get("drop_model"), "check": view.doc.get("kernel_check") or {},
+            "drop_model": view.doc.get("drop_model"), "wobble_model": view.doc.get("wobble_model"),
+            "check": view.doc.get("kernel_check") or {},
             "disagree": disagreement_lines(view.doc, best)}
 
 

@@ -1,0 +1,159 @@
+"""The dynamic model's wobble kernel and odds (docs/theory.md, "Probabilities of the dynamic
+model"): a closed form, a Monte Carlo of the same model that does not go through the
+kernel's sweep, the kernel against the dynamic planner's graphs, and the odds in plans."""
+import math
+
+import numpy as np
+import pytest
+
+from analyzer import PlanParams, analyze_part, wobble_kernel
+from analyzer import dynamics as dy
+from analyzer.feeder import Feeder
+from analyzer.serialize import plan_to_dict
+from analyzer.shapes import box, random_polytope
+from analyzer.sweep import ROLLS_AWAY, directions, sample_wobbles, wobble_kernels
+
+from test_dynamic import rigid
+
+DYNAMIC = PlanParams(model="dynamic")
+
+
+def kernel_rows(part, resting, tilt) -> dict:
+    """{(face, outcome): p} of ``wobble_kernels`` at one tilt (radians)."""
+    src, to, p = wobble_kernels(part, sample_wobbles(part, resting), [tilt])[0]
+    return {(a, b): q for a, b, q in zip(src.tolist(), to.tolist(), p.tolist())}
+
+
+def one_wobble(part, face: int, tilt: float, psi: np.ndarray) -> np.ndarray:
+    """Where wobbles from ``face`` up to ``tilt`` in the directions ``psi`` end: the rise to
+    the tilt, then the descent from the tilt itself (not the sweep's descent from the
+    stage's start, which the kernel relies on being the same)."""
+    basis, _ = directions(part, face)
+    D = np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1]
+    up = dy.rise(part, np.full(len(psi), face), D)
+    started = up.phi <= tilt
+    last = started & np.r_[(up.pid[1:] != up.pid[:-1]) | ~started[1:], True]
+    pid = up.pid[last]
+    final, _ = dy.descend(part, up.face[last], up.D[last], np.full(len(pid), tilt))
+    final[up.tumbled[last]] = ROLLS_AWAY
+    out = np.empty(len(psi), dtype=np.int64)
+    out[pid] = final
+    return out
+
+
+def test_stay_probability_of_a_box_is_the_closed_form():
+    """A 2 x 1 x 1 box on a 2 x 1 face at 50 degrees leaves it exactly when the first tip
+    comes, across a long edge (45 degrees; the short ones need 63.4): with probability
+    2 arccos(tan 45 / tan 50) / pi whatever happens after it, at any restitution."""
+    for restitution in (0.0, 1.0):
+        faces, part, _ = rigid(box(2, 1, 1), restitution=restitution)
+        big = int(np.flatnonzero(np.isclose(np.abs(faces.normals[:, 2]), 1))[0])
+        rows = kernel_rows(part, range(faces.n), math.radians(50))
+        leave = 2 * math.acos(math.tan(math.radians(45)) / math.tan(math.radians(50))) / math.pi
+        assert rows.get((big, big), 0.0) == pytest.approx(1 - leave, abs=1e-9)
+        assert sum(p for (a, _), p in rows.items() if a == big) == pytest.approx(1.0, abs=1e-12)
+
+
+CASES = [
+    ("l_bracket", lambda: "catalogs/demo/brackets/l_bracket.stl", None),
+    ("tetrahedron", lambda: "catalogs/demo/misc/tetrahedron.stl", None),
+    ("polytope", lambda: random_polytope(np.random.default_rng(3), 14), (0.02, -0.03, 0.01)),
+]
+
+
+@pytest.mark.parametrize("name,source,com", CASES, ids=[c[0] for c in CASES])
+def test_kernel_agrees_with_a_monte_carlo_of_the_model(name, source, com):
+    """Random downhill directions, each wobble run to the tilt directly: the counts agree
+    with the kernel within 4.5 standard errors on every (face, outcome), at the plan's
+    tilts and at two others, and no outcome the kernel says never happens is sampled."""
+    plan = analyze_part(source(), com=com, params=DYNAMIC, feeder=Feeder(max_tilt_deg=90))
+    part = dy.rigid_part(plan.faces, plan.com, plan.gyration)
+    resting = np.flatnonzero(plan.transitions.stable)
+    tilts = sorted({float(plan.spectrum.tilt[k]) for s in plan.outcomes for k in s.actions}
+                   | {math.radians(40.0), math.radians(55.0)})
+    samples = sample_wobbles(part, resting)
+    rng = np.random.default_rng(7)
+    count = 2000
+    for tilt, (src, to, p) in zip(tilts, wobble_kernels(part, samples, tilts)):
+        model = {(a, b): q for a, b, q in zip(src.tolist(), to.tolist(), p.tolist())}
+        for face in resting.tolist():
+            ends = one_wobble(part, face, tilt, rng.uniform(-np.pi, np.pi, count))
+            seen = dict(zip(*np.unique(ends, return_counts=True)))
+            for o in set(seen) | {b for (a, b) in model if a == face}:
+                q = model.get((face, int(o)), 0.0)
+                got = seen.get(o, 0)
+                assert abs(got - count * q) <= 4.5 * math.sqrt(count * q * (1 - q)) + 1, (name, tilt, face, o)
+
+
+@pytest.mark.parametrize("seed", [1, 4, 9])
+def test_kernel_stays_inside_the_planners_graphs(seed):
+    """Every move the kernel makes at a used action's tilt is an edge of that action's
+    graph, the rows sum to one, and each step's distribution is one."""
+    plan = analyze_part(random_polytope(np.random.default_rng(seed), 16), com=(0.01, 0.02, -0.02),
+                        params=DYNAMIC, feeder=Feeder(max_tilt_deg=90))
+    doc = plan_to_dict(plan)
+    assert doc["kernel_check"]["outside_graph"] == []
+    for k, tilt in plan.probabilities.tilts:
+        kern = wobble_kernel(plan, math.degrees(tilt))
+        assert np.allclose(kern.sum(axis=1), 1.0, atol=1e-12)
+    for _, odds in plan.probabilities.strategies:
+        for step in odds.steps:
+            assert step.distribution.sum() == pytest.approx(1.0, abs=1e-9)
+
+
+def test_dynamic_plans_carry_their_odds():
+    """The L-bracket's recommended strategy under the dynamic model gets its repetitions,
+    yield and cycle time from the dynamic kernel: its first step's distribution is the
+    drop distribution moved by that kernel's chain (one wobble = one kernel product)."""
+    plan = analyze_part("catalogs/demo/brackets/l_bracket.stl", params=DYNAMIC)
+    doc = plan_to_dict(plan)
+    rec = doc["recommended"]
+    assert doc["wobble_model"] == "dynamic" and doc["kernel_check"]["outside_graph"] == []
+    assert rec["yield"] is not None and rec["repetitions"] >= 1 and rec["cycle_s"] > 0
+    odds = plan.probabilities.odds(rec["strategy"])
+    step = odds.steps[0]
+    kern = wobble_kernel(plan, math.degrees(step.tilt))
+    after = odds.start @ np.linalg.matrix_power(kern, step.repetitions)
+    assert np.allclose(after, step.distribution, atol=1e-12)
+    # The physical model's plan of the same part: other odds (its kernel has no falls).
+    physical = plan_to_dict(analyze_part("catalogs/demo/brackets/l_bracket.stl"))
+    assert physical["recommended"]["steps"] != rec["steps"]
+
+
+def test_a_part_that_may_roll_away_lands_as_if_dropped_again():
+    """The coin rolls away from its rim faces at its tilt: those rows of the kernel are the
+    share that stays on the table plus the rolling share spread as the drop distribution,
+    and the plan says so in its warnings."""
+    plan = analyze_part("catalogs/demo/coin.stl", params=DYNAMIC)
+    (k, tilt), = plan.probabilities.tilts
+    part = dy.rigid_part(plan.faces, plan.com, plan.gyration)
+    resting = np.flatnonzero(plan.transitions.stable)
+    rows = kernel_rows(part, resting, tilt)
+    away = {a: p for (a, b), p in rows.items() if b == ROLLS_AWAY}
+    assert away and any(f"at {math.degrees(tilt):.2f}°" in w and "roll the part away" in w for w in plan.warnings)
+    kern = wobble_kernel(plan, math.degrees(tilt))
+    start = plan.probabilities.start
+    for a, p in away.items():
+        expect = p * start
+        for (src, b), q in rows.items():
+            if src == a and b != ROLLS_AWAY:
+                expect[b] += q
+        assert np.allclose(kern[a], expect, atol=1e-12)
+
+
+def test_planning_again_for_another_feeder_gives_a_fresh_plans_odds():
+    """A dynamic plan planned again for another feeder (advice.py) shares its kernels and
+    keeps the part's inertia: the document is a fresh plan's, byte for byte."""
+    from analyzer.analyze import _WOBBLINGS
+    from analyzer.serialize import dumps
+
+    path = "catalogs/demo/misc/tetrahedron.stl"
+    params = PlanParams(model="dynamic", advice_budget=0)
+    plan = analyze_part(path, params=params)
+    for feeder in (Feeder(wobble_s=3.0, max_repetitions=5), Feeder(settle_probability=0.9)):
+        again = analyze_part(plan, params=params, feeder=feeder)
+        assert _WOBBLINGS[again].made is _WOBBLINGS[plan].made
+        fresh = plan_to_dict(analyze_part(path, params=params, feeder=feeder))
+        # (a plan from hull faces does not know the file's triangles)
+        fresh.update(com_source="given", n_triangles=0, watertight=False)
+        assert dumps(plan_to_dict(again)) == dumps(fresh)
