@@ -288,13 +288,14 @@ def _mix(sig, kind: int, edge):
 
 # -- events at a fixed tilt --------------------------------------------------------------
 
-def settle(part: RigidPart, face, D, phi, edge, sig, turned=None):
+def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list | None = None):
     """Every particle tips from rest over ``edge`` (or, where edge < 0, starts at rest) at
     its fixed tilt ``phi`` and moves until it rests.  Returns (face, D, tumbled, sig,
     turned): the face it rests on, the downhill direction carried into that face's plane,
     whether it rolled away instead (then face is its last one), the signature with the
     edges crossed hashed in (they determine face and D; rocking does not enter it), and the
-    total angle turned at this tilt (``turned``: what it turned before)."""
+    total angle turned at this tilt (``turned``: what it turned before).  ``visits``, if
+    given, gets (particles, faces) pairs: every face each particle was on."""
     face = np.array(face, dtype=np.int64)
     D = np.array(D, dtype=np.float64)
     sig = np.array(sig, dtype=np.uint64)
@@ -310,6 +311,8 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None):
     tumbled = np.zeros(n, dtype=bool)
     active = np.ones(n, dtype=bool)
     spent = ENERGY_TOL * part.size
+    if visits is not None:
+        visits.append((np.arange(n), face.copy()))
     while active.any():
         # At rest: stays, or tips over the edge with the largest angular acceleration.
         rest = np.flatnonzero(active & (motion < 0) & (tip < 0))
@@ -330,6 +333,8 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None):
             _, drop = barrier(part, d, G)
             energy[go] = np.maximum(drop, 0.0)
             _cross(part, go, d, face, D, motion, turned, tips, impacts)
+            if visits is not None:
+                visits.append((go, face[go].copy()))
             sig[go] = _mix(sig[go], 1, d)
             tip[go] = -1
         # Landings: impact, then over the new pivot or back onto the face.
@@ -354,6 +359,8 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None):
                 up = go_on[over]
                 energy[up] = kept[over] + drop[over]
                 _cross(part, up, piv[over], face, D, motion, turned, tips, impacts)
+                if visits is not None:
+                    visits.append((up, face[up].copy()))
                 sig[up] = _mix(sig[up], 2, piv[over])
                 back = go_on[~over]
                 energy[back] = kept[~over]
@@ -397,7 +404,8 @@ class Rise:
     particle pid[s] starts at tilt phi[s] (radians; stage 0 at 0) on face[s] with downhill
     direction D[s] and lasts until that particle's next stage (or 90 degrees).  A stage
     with tumbled[s] is the part rolling away (it is the particle's last).  sig: per
-    particle, the hash of every event of the rise."""
+    particle, the hash of every event of the rise.  (loop_pid, loop_face): the faces each
+    particle that rolled away was on while it did (its last stage's motion), sorted."""
 
     pid: np.ndarray
     phi: np.ndarray
@@ -405,6 +413,8 @@ class Rise:
     D: np.ndarray
     tumbled: np.ndarray
     sig: np.ndarray
+    loop_pid: np.ndarray
+    loop_face: np.ndarray
 
 
 def rise(part: RigidPart, face, D, max_stages: int | None = None) -> Rise:
@@ -420,6 +430,7 @@ def rise(part: RigidPart, face, D, max_stages: int | None = None) -> Rise:
     out = [(np.arange(n), phi.copy(), face.copy(), D.copy(), np.zeros(n, dtype=bool))]
     alive = np.arange(n)
     stage = 0
+    loops = []
     while alive.size and stage < limit:
         stage += 1
         t_out, e_out, _, _ = ray(part, face[alive], D[alive])
@@ -430,22 +441,37 @@ def rise(part: RigidPart, face, D, max_stages: int | None = None) -> Rise:
             break
         turned[alive[tilt > phi[alive] + SAME_TILT]] = 0.0
         phi[alive] = tilt
-        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_out, sig[alive], turned[alive])
+        visits = []
+        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_out, sig[alive], turned[alive], visits)
         face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
         out.append((alive.copy(), tilt.copy(), f, d, tumbled))
+        loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
         alive = alive[~tumbled]
     if alive.size and max_stages is None:
         # Still tipping after MAX_TIPS stages: it rolls away from the last one on.
         out[-1][4][np.isin(out[-1][0], alive)] = True
     pid, ph, fc, dd, tb = (np.concatenate(x) for x in zip(*out))
     order = np.lexsort((ph, pid))
-    return Rise(pid=pid[order], phi=ph[order], face=fc[order], D=dd[order], tumbled=tb[order], sig=sig)
+    loop_pid, loop_face = face_pairs(loops)
+    return Rise(pid=pid[order], phi=ph[order], face=fc[order], D=dd[order], tumbled=tb[order], sig=sig,
+                loop_pid=loop_pid, loop_face=loop_face)
 
 
-def descend(part: RigidPart, face, D, phi):
+def face_pairs(pairs: list) -> tuple:
+    """(ids, faces) of a list of such pairs of arrays: concatenated, unique, sorted."""
+    if not pairs:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    ids, faces = (np.concatenate(x).astype(np.int64) for x in zip(*pairs))
+    key = np.unique(np.stack([ids, faces], axis=1), axis=0)
+    return key[:, 0], key[:, 1]
+
+
+def descend(part: RigidPart, face, D, phi, loops: list | None = None):
     """Lower the table to flat from tilt phi: the weight point moves back towards the
     COM's foot; where the foot lies outside the face the part tips over the edge it
-    crosses.  Returns (final face, or -1 where the part rolled away; event hash)."""
+    crosses.  Returns (final face, or -1 where the part rolled away; event hash).
+    ``loops``, if given, gets (particles, faces) pairs: the faces each particle that rolled
+    away was on while it did."""
     face = np.array(face, dtype=np.int64)
     D = np.array(D, dtype=np.float64)
     phi = np.array(phi, dtype=np.float64)
@@ -466,7 +492,10 @@ def descend(part: RigidPart, face, D, phi):
         tilt = np.minimum(np.arctan2(t_in, part.height[face[alive]]), phi[alive])
         turned[alive[tilt < phi[alive] - SAME_TILT]] = 0.0
         phi[alive] = tilt
-        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_in, sig[alive], turned[alive])
+        visits = [] if loops is not None else None
+        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_in, sig[alive], turned[alive], visits)
         face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
+        if loops is not None:
+            loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
         alive = alive[~tumbled]
     return final, sig

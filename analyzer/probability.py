@@ -221,8 +221,10 @@ class DynamicWobbling(Wobbling):
     the kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble,
     falls and impacts included), the drop distribution the quasi-static one, the tilts
     the dynamic spectrum's (largest margin against its windows' ends and hazards: not
-    chosen here).  A part that rolls away lands as if dropped afresh (the drop
-    distribution), as the planner's graphs let it end on any resting face."""
+    chosen here).  A part that rolls away stops on a resting face it rolled over, each
+    equally likely (``sweep.wobble_kernels``), or, having rolled over none, lands as if
+    dropped afresh (the drop distribution), as the planner's graphs let it end on any
+    resting face."""
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):
@@ -231,20 +233,22 @@ class DynamicWobbling(Wobbling):
         self.drop, _ = drop(faces, com, self.stable)
         self.settle = self.drop.settles_on
         self.part, self.samples = part, samples
-        self.made: dict = {}  # tilt -> ((faces, p) of rolling away, kernel, its chain)
+        self.made: dict = {}  # tilt -> ((faces, share) rolling away, kernel, its chain)
         self.chosen: dict = {}
 
     def _make(self, tilts) -> None:
         new = sorted(set(tilts) - set(self.made))
         landing = _start(self.drop.probability, self.settle, None)
         lands = np.flatnonzero(landing > 0)
-        for tilt, (src, to, p) in zip(new, wobble_kernels(self.part, self.samples, new)):
+        for tilt, (src, to, p, rolled) in zip(new, wobble_kernels(self.part, self.samples, new)):
             away = to == ROLLS_AWAY
             rows = np.concatenate([src[~away], np.repeat(src[away], len(lands))])
             cols = np.concatenate([to[~away], np.tile(lands, int(away.sum()))])
             vals = np.concatenate([p[~away], (p[away][:, None] * landing[lands]).ravel()])
             kern = kernel_from(rows, cols, vals, self.settle)
-            self.made[tilt] = ((src[away], p[away]), kern, markov.Chain(kern, self.stable))
+            share = np.bincount(src, rolled, len(self.stable))
+            faces = np.flatnonzero(share > 0)
+            self.made[tilt] = ((faces, share[faces]), kern, markov.Chain(kern, self.stable))
 
     def probabilities(self, spectrum: Spectrum, hierarchy, strategies, initial) -> PartProbabilities:
         self.chosen = {k: float(spectrum.tilt[k]) for s in strategies for k in s.actions}
@@ -257,7 +261,7 @@ class DynamicWobbling(Wobbling):
                     else f"faces {', '.join(map(str, faces.tolist()))}"
                 notes.append(f"at {math.degrees(tilt):.2f}° (action {k}) a wobble may roll the part away from "
                              f"{which} (up to {100 * p.max():.3g} % of wobbles from one); the odds take it to "
-                             f"land as if dropped again")
+                             f"stop on a face it rolled over")
         return replace(out, notes=tuple(notes), wobble_model="dynamic")
 
     def _kernel_check(self, hierarchy, spectrum: Spectrum) -> KernelCheck:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import HALF_PI, RigidPart, descend, rise
+from .dynamics import HALF_PI, RigidPart, descend, face_pairs, rise
 
 #: Evenly spaced downhill directions per resting face (0.5 degree apart).
 DIRECTIONS = 720
@@ -81,7 +81,9 @@ def directions(part: RigidPart, face: int) -> tuple[np.ndarray, np.ndarray]:
 @dataclass(frozen=True)
 class Samples:
     """Simulated directions: per sample its start face, psi and signature; per stage row
-    (sorted by sample, then tilt) its sample, start tilt and final face."""
+    (sorted by sample, then tilt) its sample, start tilt and final face; (away_row,
+    away_face): for the stage rows whose wobble rolls the part away, the faces it rolled
+    over (sorted)."""
 
     face: np.ndarray
     psi: np.ndarray
@@ -89,6 +91,8 @@ class Samples:
     stage_of: np.ndarray
     stage_phi: np.ndarray
     stage_final: np.ndarray
+    away_row: np.ndarray
+    away_face: np.ndarray
 
 
 def simulate(part: RigidPart, face, psi, bases) -> Samples:
@@ -99,9 +103,19 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
     B = np.stack([bases[f] for f in face.tolist()]) if len(face) else np.zeros((0, 2, 3))
     D = np.cos(psi)[:, None] * B[:, 0] + np.sin(psi)[:, None] * B[:, 1]
     up = rise(part, face, D)
-    final, desc = descend(part, up.face, up.D, up.phi)
+    loops = []
+    final, desc = descend(part, up.face, up.D, up.phi, loops)
     final[up.tumbled] = ROLLS_AWAY
     desc[up.tumbled] = 0
+    # The faces rolled over: the rise's (by particle, on its last row) or the descent's.
+    down_row, down_face = face_pairs(loops)
+    keep = ~up.tumbled[down_row]
+    tumbled_row = np.flatnonzero(up.tumbled)
+    row_of = np.full(len(face), -1, dtype=np.int64)
+    row_of[up.pid[tumbled_row]] = tumbled_row
+    away_row = np.concatenate([row_of[up.loop_pid], down_row[keep]])
+    away_face = np.concatenate([up.loop_face, down_face[keep]])
+    by_row = np.lexsort((away_face, away_row))
     # The sample's signature: its rise's, then each stage's descent's, in order.
     sig = up.sig.copy()
     order = np.arange(len(up.pid))
@@ -111,15 +125,18 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
         has = count > s
         row = order[starts[has] + s]
         sig[has] = (sig[has] * np.uint64(0x100000001B3)) ^ (desc[row] + np.uint64(s + 1)) ^ final[row].astype(np.uint64)
-    return Samples(face=face, psi=psi, sig=sig, stage_of=up.pid, stage_phi=up.phi, stage_final=final)
+    return Samples(face=face, psi=psi, sig=sig, stage_of=up.pid, stage_phi=up.phi, stage_final=final,
+                   away_row=away_row[by_row], away_face=away_face[by_row])
 
 
 def _concat(a: Samples, b: Samples) -> Samples:
-    shift = len(a.face)
+    shift, rows = len(a.face), len(a.stage_of)
     return Samples(face=np.concatenate([a.face, b.face]), psi=np.concatenate([a.psi, b.psi]),
-                    sig=np.concatenate([a.sig, b.sig]), stage_of=np.concatenate([a.stage_of, b.stage_of + shift]),
-                    stage_phi=np.concatenate([a.stage_phi, b.stage_phi]),
-                    stage_final=np.concatenate([a.stage_final, b.stage_final]))
+                   sig=np.concatenate([a.sig, b.sig]), stage_of=np.concatenate([a.stage_of, b.stage_of + shift]),
+                   stage_phi=np.concatenate([a.stage_phi, b.stage_phi]),
+                   stage_final=np.concatenate([a.stage_final, b.stage_final]),
+                   away_row=np.concatenate([a.away_row, b.away_row + rows]),
+                   away_face=np.concatenate([a.away_face, b.away_face]))
 
 
 def sample_wobbles(part: RigidPart, resting) -> Samples:
@@ -134,7 +151,7 @@ def sample_wobbles(part: RigidPart, resting) -> Samples:
     if not faces:
         none = np.zeros(0, dtype=np.int64)
         return Samples(face=none, psi=none * 0.0, sig=none.astype(np.uint64), stage_of=none,
-                       stage_phi=none * 0.0, stage_final=none)
+                       stage_phi=none * 0.0, stage_final=none, away_row=none, away_face=none)
     samples = simulate(part, np.concatenate(faces), np.concatenate(psis), bases)
     return _refine(part, samples, bases, lambda s: s.sig[None], PSI_TOL, REFINE)
 
@@ -151,50 +168,77 @@ def wobble_table(part: RigidPart, resting, samples: Samples | None = None) -> Wo
     return _intervals(samples, order, _next_in_face(samples.face[order]))
 
 
-def outcomes_at(samples: Samples, tilts) -> np.ndarray:
-    """(len(tilts), samples): the face a wobble up to each tilt (radians) ends on once the
-    table is flat again (ROLLS_AWAY: it rolls away): that of the last stage started by the
-    tilt, a stage lasting [its start, the next one's)."""
-    so, phi, fin = samples.stage_of, samples.stage_phi, samples.stage_final
+def stages_at(samples: Samples, tilts) -> np.ndarray:
+    """(len(tilts), samples): the stage row a wobble up to each tilt (radians) ends from:
+    the last stage started by the tilt, a stage lasting [its start, the next one's)."""
+    so, phi = samples.stage_of, samples.stage_phi
     out = np.empty((len(tilts), len(samples.face)), dtype=np.int64)
     for r, tilt in enumerate(tilts):
         # Stage rows are sorted by (sample, tilt): the stages started form a prefix of each.
         started = phi <= tilt
-        last = started & np.r_[(so[1:] != so[:-1]) | ~started[1:], True]
-        out[r, so[last]] = fin[last]
+        last = np.flatnonzero(started & np.r_[(so[1:] != so[:-1]) | ~started[1:], True])
+        out[r, so[last]] = last
     return out
+
+
+def outcomes_at(samples: Samples, tilts) -> np.ndarray:
+    """(len(tilts), samples): the face a wobble up to each tilt (radians) ends on once the
+    table is flat again (ROLLS_AWAY: it rolls away)."""
+    return samples.stage_final[stages_at(samples, tilts)]
 
 
 def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
     """Per tilt (radians), the one-wobble distribution from every face of ``samples``
     (``sample_wobbles``), the downhill direction uniform on the circle: rows (face,
-    outcome, p) sorted by (face, outcome), p the share of directions whose wobble up to the
-    tilt ends on outcome (ROLLS_AWAY: rolls away).  Between neighbouring directions whose
-    outcome differs the boundary is narrowed to KERNEL_PSI_TOL and its arc split evenly;
-    like the table, this assumes no run of directions narrower than the grid step hides
-    between two directions with the same outcome."""
+    outcome, p, rolled) sorted by (face, outcome), p the share of directions whose wobble
+    up to the tilt ends on outcome, ``rolled`` the part of it from wobbles that roll the
+    part away.  A part that rolls away stops on one of the faces of ``samples`` it rolled
+    over, each equally likely (the quasi-static kernel's loop rule); where it rolled over
+    none the outcome is ROLLS_AWAY.  Between neighbouring directions whose outcome differs
+    the boundary is narrowed to KERNEL_PSI_TOL and its arc split evenly; like the table,
+    this assumes no run of directions narrower than the grid step hides between two
+    directions with the same outcome."""
     tilts = [float(t) for t in tilts]
     if not len(samples.face):
         none = np.zeros(0, dtype=np.int64)
-        return [(none, none, none * 0.0) for _ in tilts]
-    bases = {f: directions(part, f)[0] for f in np.unique(samples.face).tolist()}
+        return [(none, none, none * 0.0, none * 0.0) for _ in tilts]
+    resting = np.unique(samples.face)
+    bases = {f: directions(part, f)[0] for f in resting.tolist()}
     samples = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), KERNEL_PSI_TOL, KERNEL_REFINE)
     order = np.lexsort((samples.psi, samples.face))
     f, psi = samples.face[order], samples.psi[order]
     nxt = _next_in_face(f)
     gap = np.mod(psi[nxt] - psi, 2 * np.pi)
     total = np.bincount(f, gap, part.n)
+    on = np.isin(samples.away_face, resting)
+    loop_row, loop_face = samples.away_row[on], samples.away_face[on]
     out = []
-    for o in outcomes_at(samples, tilts)[:, order]:
+    for row in stages_at(samples, tilts)[:, order]:
         # The arc from each direction to the next goes to its outcome, or half to each.
+        o = samples.stage_final[row]
         same = o == o[nxt]
-        arc = np.where(same, gap, 0.5 * gap)
         face = np.concatenate([f, f[~same]])
+        row = np.concatenate([row, row[nxt][~same]])
         to = np.concatenate([o, o[nxt][~same]])
+        arc = np.concatenate([np.where(same, gap, 0.5 * gap), 0.5 * gap[~same]])
+        # Rolled away: the arc shared out over the faces rolled over.
+        away = np.flatnonzero(to == ROLLS_AWAY)
+        lo = np.searchsorted(loop_row, row[away])
+        count = np.searchsorted(loop_row, row[away], side="right") - lo
+        spread = away[count > 0]
+        lo, count = lo[count > 0], count[count > 0]
+        pick = np.repeat(lo - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
+        keep = np.ones(len(to), dtype=bool)
+        keep[spread] = False
+        face = np.concatenate([face[keep], np.repeat(face[spread], count)])
+        to = np.concatenate([to[keep], loop_face[pick]])
+        arc = np.concatenate([arc[keep], np.repeat(arc[spread] / count, count)])
+        rolled = np.concatenate([np.where(to[: keep.sum()] == ROLLS_AWAY, arc[: keep.sum()], 0.0),
+                                 arc[keep.sum():]])
         key, inverse = np.unique(face * (part.n + 1) + (to + 1), return_inverse=True)
-        p = np.bincount(inverse, np.concatenate([arc, arc[~same]]), len(key))
-        rows = key // (part.n + 1)
-        out.append((rows, key % (part.n + 1) - 1, p / total[rows]))
+        src = key // (part.n + 1)
+        out.append((src, key % (part.n + 1) - 1, np.bincount(inverse, arc, len(key)) / total[src],
+                    np.bincount(inverse, rolled, len(key)) / total[src]))
     return out
 
 

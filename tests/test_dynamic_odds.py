@@ -10,7 +10,8 @@ from analyzer import PlanParams, analyze_part, wobble_kernel
 from analyzer import dynamics as dy
 from analyzer.feeder import Feeder
 from analyzer.serialize import plan_to_dict
-from analyzer.shapes import box, random_polytope
+from analyzer.angles import transition_angles
+from analyzer.shapes import box, prism, random_polytope
 from analyzer.sweep import ROLLS_AWAY, directions, sample_wobbles, wobble_kernels
 
 from test_dynamic import rigid
@@ -18,10 +19,24 @@ from test_dynamic import rigid
 DYNAMIC = PlanParams(model="dynamic")
 
 
-def kernel_rows(part, resting, tilt) -> dict:
-    """{(face, outcome): p} of ``wobble_kernels`` at one tilt (radians)."""
-    src, to, p = wobble_kernels(part, sample_wobbles(part, resting), [tilt])[0]
-    return {(a, b): q for a, b, q in zip(src.tolist(), to.tolist(), p.tolist())}
+def kernel_rows(part, resting, tilt) -> tuple:
+    """``wobble_kernels`` at one tilt (radians) as ({(face, outcome): p}, {(face, outcome):
+    the share of p from wobbles that rolled the part away})."""
+    src, to, p, roll = wobble_kernels(part, sample_wobbles(part, resting), [tilt])[0]
+    return (dict(zip(zip(src.tolist(), to.tolist()), p.tolist())),
+            dict(zip(zip(src.tolist(), to.tolist()), roll.tolist())))
+
+
+def as_wobbles(src, to, p, roll) -> dict:
+    """What wobbles themselves show of the kernel's rows: the share that rolled away as
+    the outcome ROLLS_AWAY, the rest where it ends."""
+    out: dict = {}
+    for a, b, q, r in zip(src.tolist(), to.tolist(), p.tolist(), roll.tolist()):
+        if q - r > 1e-15:
+            out[(a, b)] = out.get((a, b), 0.0) + q - r
+        if r > 0:
+            out[(a, ROLLS_AWAY)] = out.get((a, ROLLS_AWAY), 0.0) + r
+    return out
 
 
 def one_wobble(part, face: int, tilt: float, psi: np.ndarray) -> np.ndarray:
@@ -44,13 +59,15 @@ def one_wobble(part, face: int, tilt: float, psi: np.ndarray) -> np.ndarray:
 def test_stay_probability_of_a_box_is_the_closed_form():
     """A 2 x 1 x 1 box on a 2 x 1 face at 50 degrees leaves it exactly when the first tip
     comes, across a long edge (45 degrees; the short ones need 63.4): with probability
-    2 arccos(tan 45 / tan 50) / pi whatever happens after it, at any restitution."""
+    2 arccos(tan 45 / tan 50) / pi whatever happens after it, at any restitution (the
+    wobbles that do not stay are those that tipped, rolling ones included)."""
     for restitution in (0.0, 1.0):
         faces, part, _ = rigid(box(2, 1, 1), restitution=restitution)
         big = int(np.flatnonzero(np.isclose(np.abs(faces.normals[:, 2]), 1))[0])
-        rows = kernel_rows(part, range(faces.n), math.radians(50))
+        rows, rolled = kernel_rows(part, range(faces.n), math.radians(50))
         leave = 2 * math.acos(math.tan(math.radians(45)) / math.tan(math.radians(50))) / math.pi
-        assert rows.get((big, big), 0.0) == pytest.approx(1 - leave, abs=1e-9)
+        # (A part that rolls away along its long faces may stop back on this one.)
+        assert rows.get((big, big), 0.0) - rolled.get((big, big), 0.0) == pytest.approx(1 - leave, abs=1e-9)
         assert sum(p for (a, _), p in rows.items() if a == big) == pytest.approx(1.0, abs=1e-12)
 
 
@@ -74,8 +91,8 @@ def test_kernel_agrees_with_a_monte_carlo_of_the_model(name, source, com):
     samples = sample_wobbles(part, resting)
     rng = np.random.default_rng(7)
     count = 2000
-    for tilt, (src, to, p) in zip(tilts, wobble_kernels(part, samples, tilts)):
-        model = {(a, b): q for a, b, q in zip(src.tolist(), to.tolist(), p.tolist())}
+    for tilt, rows in zip(tilts, wobble_kernels(part, samples, tilts)):
+        model = as_wobbles(*rows)
         for face in resting.tolist():
             ends = one_wobble(part, face, tilt, rng.uniform(-np.pi, np.pi, count))
             seen = dict(zip(*np.unique(ends, return_counts=True)))
@@ -120,25 +137,26 @@ def test_dynamic_plans_carry_their_odds():
     assert physical["recommended"]["steps"] != rec["steps"]
 
 
-def test_a_part_that_may_roll_away_lands_as_if_dropped_again():
-    """The coin rolls away from its rim faces at its tilt: those rows of the kernel are the
-    share that stays on the table plus the rolling share spread as the drop distribution,
-    and the plan says so in its warnings."""
+def test_a_part_that_rolls_away_stops_on_a_face_it_rolled_over():
+    """A hexagonal prism on a side at 47.57° rolls on its sides like a wheel: the share of
+    wobbles that roll it away stops on each of the six sides equally, never on an end;
+    the coin's rolling share stops on its rim, and the plan's warnings say so."""
+    mesh = prism(6, 1.0, 0.8)
+    faces, part, _ = rigid(mesh)
+    side = int(np.flatnonzero(np.abs(faces.normals[:, 2]) < 1e-9)[0])
+    sides = set(np.flatnonzero(np.abs(faces.normals[:, 2]) < 1e-9).tolist())
+    resting = np.flatnonzero(transition_angles(faces, part.foot[0] - part.height[0] * faces.normals[0]).stable)
+    p, rolled = kernel_rows(part, resting, math.radians(47.57))
+    shares = {b: r for (a, b), r in rolled.items() if a == side and r > 0}
+    assert set(shares) == sides and max(shares.values()) - min(shares.values()) < 1e-12
+    assert sum(q for (a, _), q in p.items() if a == side) == pytest.approx(1.0, abs=1e-12)
     plan = analyze_part("catalogs/demo/coin.stl", params=DYNAMIC)
     (k, tilt), = plan.probabilities.tilts
-    part = dy.rigid_part(plan.faces, plan.com, plan.gyration)
-    resting = np.flatnonzero(plan.transitions.stable)
-    rows = kernel_rows(part, resting, tilt)
-    away = {a: p for (a, b), p in rows.items() if b == ROLLS_AWAY}
-    assert away and any(f"at {math.degrees(tilt):.2f}°" in w and "roll the part away" in w for w in plan.warnings)
-    kern = wobble_kernel(plan, math.degrees(tilt))
-    start = plan.probabilities.start
-    for a, p in away.items():
-        expect = p * start
-        for (src, b), q in rows.items():
-            if src == a and b != ROLLS_AWAY:
-                expect[b] += q
-        assert np.allclose(kern[a], expect, atol=1e-12)
+    coin = dy.rigid_part(plan.faces, plan.com, plan.gyration)
+    _, rolled = kernel_rows(coin, np.flatnonzero(plan.transitions.stable), tilt)
+    rim = {b for (a, b), r in rolled.items() if r > 0}
+    assert rim and rim.isdisjoint({0, 1})  # the coin's faces 0 and 1 are its flat sides
+    assert any(f"at {math.degrees(tilt):.2f}°" in w and "stop on a face it rolled over" in w for w in plan.warnings)
 
 
 def test_planning_again_for_another_feeder_gives_a_fresh_plans_odds():

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analyzer import PlanParams, analyze_part
+from analyzer import PlanParams, analyze_part, wobble_kernel
 from analyzer.meshio import load_mesh
 from analyzer.shapes import Coin, convex_mesh, random_polytope
 from analyzer.simulate.body import rigid_part
@@ -84,6 +84,16 @@ def traced(schedule, result) -> str:
     return "; ".join(parts) or "none"
 
 
+def expected_starts(plan, schedule, wobbles: int) -> float:
+    """The plan's own odds of the replay: summed over the starts (every resting face), the
+    probability that its model's wobble kernels (``analyzer.wobble_kernel``) leave a part
+    starting there on the promised faces after ``wobbles`` wobbles per step."""
+    p = np.eye(plan.faces.n)[list(schedule.resting)]
+    for step in schedule.steps:
+        p = p @ np.linalg.matrix_power(wobble_kernel(plan, math.degrees(step.tilt)), wobbles)
+    return float(p[:, list(schedule.outcome)].sum())
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="physical", help="the planner's transition model (default physical)")
@@ -96,7 +106,7 @@ def main(argv=None) -> int:
     counts = [int(k) for k in args.wobbles.split(",")]
     make = engine_factory(args.engine)
     docs, notes = [], []
-    head = " | ".join(f"ended as planned ({k})" for k in counts)
+    head = " | ".join(f"ended as planned ({k}; the model expects)" for k in counts)
     outside_head = " | ".join(f"outside the model ({k})" for k in counts)
     print(f"model {args.model}, engine {args.engine}, seed {args.seed}\n")
     print(f"| part | strategy (tilts) | {head} | {outside_head} | still moving | unhealthy | s |")
@@ -115,7 +125,8 @@ def main(argv=None) -> int:
         results = [replay(table, schedule, name, wobbles=k, seed=args.seed, settings=SETTINGS,
                           engine_name=args.engine) for k in counts]
         tilts = ", ".join(f"{math.degrees(s.tilt):.2f}°" for s in schedule.steps)
-        ended = " | ".join(f"{r.n_success}/{len(r.starts)}" for r in results)
+        ended = " | ".join(f"{r.n_success}/{len(r.starts)} ({expected_starts(plan, schedule, k):.1f})"
+                           for r, k in zip(results, counts))
         outside = []
         for r in results:
             n_out, n = sum(r.outside().values()), len(r.all_wobbles())
