@@ -29,11 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
-from .digraph import strong_components
+from .digraph import adjacency, strong_components
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -383,6 +383,11 @@ def forward_projection(hier: ClassHierarchy, k: int, start) -> np.ndarray:
 #: recently used levels are forgotten.
 MEMO_ENTRIES = 1_000_000
 
+#: A projection from more faces than this that are not remembered at its level is one
+#: breadth-first search of G_k in scipy instead of a search per face in Python (a belief of
+#: every resting face of a large hull: the first wobble of a strategy, its margins).
+BULK_START = 64
+
 
 class Projector:
     """Forward projections of one hierarchy, with memory: a search over beliefs asks for
@@ -400,6 +405,7 @@ class Projector:
         self.hier = hier
         self._ids = None if ids is None else np.asarray(ids).tolist()
         self._rank = None if rank is None else np.asarray(rank).tolist()
+        self._rank_array = None if rank is None else np.asarray(rank, dtype=np.int64)
         level = hier.edge_levels()
         # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
         # which they enter (Python lists: the search below reads them one at a time).
@@ -418,14 +424,34 @@ class Projector:
             while self._memo and total > MEMO_ENTRIES:
                 total -= len(self._memo.pop(next(iter(self._memo))))
         self._memo[k] = memo
+        faces = from_bits(start)
+        if self._ids is not None:
+            ids = self._ids
+            faces = [ids[f] for f in faces]
+        if len(faces) > BULK_START and sum(f not in memo for f in faces) > BULK_START:
+            return self.project_bulk(k, faces)
         out = 0
-        for f in from_bits(start):
-            if self._ids is not None:
-                f = self._ids[f]
+        for f in faces:
             if f not in memo:
                 self._project_from(k, f, memo)
             out |= memo[f]
         return out
+
+    def project_bulk(self, k: int, faces) -> int:
+        """F_{A_k} of some face ids (not bits), as a bitset: the faces of G_k's recurrent
+        classes that one breadth-first search from all of them (from an extra vertex n with
+        an edge to each) reaches.  Remembers nothing."""
+        n = self.hier.n
+        src, dst = self.hier.edges(k)
+        faces = np.asarray(faces, dtype=np.int64)
+        graph = adjacency(n + 1, np.concatenate([src, np.full(len(faces), n)]), np.concatenate([dst, faces]))
+        reached = np.zeros(n + 1, dtype=bool)
+        reached[breadth_first_order(graph, n, directed=True, return_predecessors=False)] = True
+        found = np.flatnonzero(reached[:n] & self.hier.recurrent_at(k))
+        if self._rank_array is None:
+            return to_bits(found)
+        bits = self._rank_array[found]
+        return to_bits(bits[bits >= 0])
 
     def _project_from(self, k: int, root: int, memo: dict) -> None:
         """Tarjan's SCC search in G_k from ``root``, skipping faces already in ``memo``,

@@ -149,12 +149,14 @@ class SetCover:
     def _decide(self, cut: int, d: int):
         """Pool indices of a cover with at most d sets among the first ``cut``, or None."""
         sets = self.sets
+        largest = max(s.bit_count() for s in sets[:cut])
+        if self.universe and (d == 0 or self.universe.bit_count() > d * largest):
+            return None  # the search's first test, made before its per-element set-up
         cands = {}
         for e in from_bits(self.universe):
             c = self._containing(e)
             cands[e] = c[: bisect.bisect_left(c, cut)]
         order = sorted(cands, key=lambda e: (len(cands[e]), e))
-        largest = max(s.bit_count() for s in sets[:cut])
         failed: dict[int, int] = {}
 
         def dfs(uncovered: int, d: int):

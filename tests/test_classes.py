@@ -2,14 +2,18 @@
 recomputation: one scipy strongly-connected-components pass per level, on random
 digraphs and on random convex polytopes."""
 import numpy as np
+import pytest
+import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import breadth_first_order
 
-from analyzer import PlanParams, analyze_part
+from analyzer import PlanParams, analyze_part, classes
 from analyzer.angles import Transitions
-from analyzer.classes import (LevelClasses, class_hierarchy, forward_projection, merge_levels,
+from analyzer.classes import (LevelClasses, Projector, class_hierarchy, forward_projection, merge_levels,
                               recurrent_classes, transition_graph)
+from analyzer.cover import from_bits, to_bits
+from analyzer.shapes import random_polytope
 from analyzer.spectrum import angle_spectrum
 
 from parts import random_parts
@@ -121,3 +125,49 @@ def test_level_classes_behave_as_a_tuple():
     assert len(c) == 3 and tuple(c) == expected and c == expected
     assert c[-1] == expected[-1] and c[1:] == expected[1:]
     assert c[1][1] is c[2][0]  # a class recurrent at two levels is built once
+
+
+def _projections(hier, starts, bulk: bool, ids=None, rank=None):
+    """Every level's projection of every start bitset by one Projector, through its
+    breadth-first search (bulk) or its per-face searches with memory."""
+    proj = Projector(hier, ids, rank)
+    out = []
+    for k in range(hier.m + 1):
+        for start in starts:
+            if bulk:
+                faces = from_bits(start) if ids is None else [int(ids[f]) for f in from_bits(start)]
+                out.append(proj.project_bulk(k, faces))
+            else:
+                out.append(proj.project(k, start))
+    return out
+
+
+@SETTINGS
+@given(random_graphs(), st.data())
+def test_bulk_projection_equals_the_per_face_searches_on_random_graphs(graph, data):
+    n, src, dst, angle = graph  # (at most 12 faces: project() never takes the bulk path)
+    hier = class_hierarchy(n, transitions(n, src, dst, angle), angle_spectrum(angle, 0.0))
+    starts = data.draw(st.lists(st.integers(1, 2 ** n - 1), min_size=1, max_size=4))
+    assert _projections(hier, starts, True) == _projections(hier, starts, False)
+
+
+@pytest.mark.parametrize("part", ["sphere", "polytope"])
+def test_bulk_projection_equals_the_per_face_searches_on_hulls(part, monkeypatch):
+    """Over the resting faces as the planner numbers them, from every resting face, from
+    random halves and from single faces, at every level (hulls large enough for project()
+    to choose the bulk search itself)."""
+    mesh = trimesh.creation.icosphere(subdivisions=2) if part == "sphere" \
+        else trimesh.Trimesh(random_polytope(np.random.default_rng(3), 300)).convex_hull
+    hier = analyze_part(mesh, params=PlanParams(advice_budget=0)).hierarchy
+    ids = np.flatnonzero(hier.resting)
+    rank = np.full(hier.n, -1, dtype=np.int64)
+    rank[ids] = np.arange(len(ids))
+    rng = np.random.default_rng(0)
+    full = (1 << len(ids)) - 1
+    starts = [full, 1, 1 << (len(ids) - 1)] + [to_bits(np.flatnonzero(rng.random(len(ids)) < 0.5)) or 1
+                                               for _ in range(3)]
+    chosen = _projections(hier, starts, False, ids, rank)  # project() as the planner calls it
+    monkeypatch.setattr(classes, "BULK_START", 10 ** 9)
+    assert _projections(hier, starts, False, ids, rank) == chosen == _projections(hier, starts, True, ids, rank)
+    full_faces = (1 << hier.n) - 1
+    assert _projections(hier, [full_faces], True) == _projections(hier, [full_faces], False)
