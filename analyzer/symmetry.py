@@ -277,22 +277,64 @@ class _Geometry:
     def verify(self, guess: np.ndarray, proper: bool):
         """(map, permutation) if the map ``guess`` (of determinant +1 if ``proper``, else
         -1) is, once fitted, a symmetry; else None."""
-        rot = guess
-        perm = None
-        k = min(4, self.n)
-        for _ in range(2):  # assign, fit, and assign again with the fitted map
-            dist, idx = self.nearest(self.normals @ rot.T, k)
-            cost = self.misfit(self.rows[:, None], idx, dist)
-            new = idx[self.rows, np.argmin(cost, axis=1)]
-            if np.bincount(new, minlength=self.n).max() != 1:  # not a permutation
+        # Assign (each face's image: of its nearest faces, the one of least misfit), fit,
+        # and assign again with the fitted map.
+        moved = self.normals @ guess.T
+        perm, dist, idx = self.assign(moved, self.rows)
+        if np.bincount(perm, minlength=self.n).max() != 1:  # not a permutation
+            return None
+        rot = self.fit(perm, proper)
+        new = self.reassign(rot, moved, dist, idx)
+        if not np.array_equal(new, perm):
+            if np.bincount(new, minlength=self.n).max() != 1:
                 return None
-            if perm is not None and np.array_equal(new, perm):
-                break
             perm = new
             rot = self.fit(perm, proper)
         if self.error(rot, perm) > self.length:
             return None
         return rot, perm.astype(np.int64)
+
+    def assign(self, moved: np.ndarray, rows: np.ndarray) -> tuple:
+        """(image, dist, idx) of the faces ``rows`` whose normals the map moved to
+        ``moved``: of the k = min(4, n) faces nearest to each (dist, idx, as ``nearest``),
+        the one of least misfit."""
+        dist, idx = self.nearest(moved, min(4, self.n))
+        return idx[np.arange(len(rows)), np.argmin(self.misfit(rows[:, None], idx, dist), axis=1)], dist, idx
+
+    def reassign(self, rot: np.ndarray, moved: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """``verify``'s assignment under the map ``rot``: per face i, of the k faces whose
+        normals are nearest to R n_i, the one of least misfit, given the k nearest faces
+        (dist, idx) of the normals ``moved`` by a map close to R.
+
+        The nearest-face search is not run again for a face whose answer it cannot change:
+        R n_i lies within s = |R n_i - moved_i| of moved_i, so every face outside the k
+        found is at least f = dist_k - s from it and misfits at least |h_i| f^2 / 2 +
+        spread_i f; if the least misfit among the k is below that, below every other of
+        the k, and its face nearer than f (so still among the k nearest), the search would
+        choose it again.  Margins of 1e-9 (relative) leave rounding no say; faces without
+        them are searched again (all of them for a hull small enough to search densely,
+        where the checks cost as much as the search)."""
+        now = self.normals @ rot.T
+        if self.tree is None:
+            return self.assign(now, self.rows)[0]
+        k = idx.shape[1]
+        shift = np.sqrt(np.add.reduce((now - moved) ** 2, axis=1))
+        images = self.normals[idx]
+        gap = np.sqrt(np.add.reduce((now[:, None, :] - images) ** 2, axis=2))
+        cost = self.misfit(self.rows[:, None], idx, gap)
+        pick = np.argmin(cost, axis=1)
+        least = cost[self.rows, pick]
+        runner_up = np.where(np.arange(k) == pick[:, None], np.inf, cost).min(axis=1)
+        far = np.maximum(dist[:, -1] - shift, 0.0) if k < self.n else np.full(self.n, np.inf)
+        h = np.abs(self.height)
+        floor = h * far ** 2 / 2 + self.spread * far
+        eps = 1e-9 * (h + self.spread + self.length)
+        sure = (gap[self.rows, pick] < far - 1e-9) & (runner_up > least + eps) & (floor > least + eps)
+        new = idx[self.rows, pick]
+        redo = np.flatnonzero(~sure)
+        if len(redo):
+            new[redo] = self.assign(now[redo], redo)[0]
+        return new
 
 
 class _Group:
@@ -343,7 +385,14 @@ class _Group:
 
     def sorted(self) -> tuple:
         """(rotations, perms) with the identity first, then by permutation."""
-        keys = sorted(self.perms, key=lambda k: self.perms[k].tolist())
+        keys = list(self.perms)
+        table = np.array([self.perms[k] for k in keys], dtype=np.int64).reshape(len(keys), self.geo.n)
+        # Distinct permutations are ordered by their first columns that tell them apart
+        # (the images of two faces fix a rotation, so few): sort by those alone.
+        width = 1
+        while width < self.geo.n and len(np.unique(table[:, :width], axis=0)) < len(keys):
+            width *= 2
+        keys = [keys[i] for i in np.lexsort(table[:, :width].T[::-1])]
         rotations = np.array([self.rotations[k] for k in keys]).reshape(-1, 3, 3)
         perms = np.array([self.perms[k] for k in keys], dtype=np.int64).reshape(-1, self.geo.n)
         return rotations, perms

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
 from analyzer import analyze_part
 from analyzer.probability import _reach_bits
@@ -258,3 +259,34 @@ def test_reach_bits_match_plain_reachability(part):
         for a, b in zip(src.tolist(), dst.tolist()):
             adj[a].append(b)
         assert _reach_bits(n, src, dst) == [sum(1 << w for w in reach(adj, [v])) for v in range(n)]
+
+
+@pytest.mark.parametrize("shape", ["icosphere", "polytope", "cylinder"])
+def test_symmetry_reassignment_matches_a_new_search(shape):
+    """``_Geometry.reassign`` (verify's second assignment, which searches again only the
+    faces whose nearest faces could change) against the assignment of a full new search:
+    for maps near a symmetry, near nothing, and moved far from the map the nearest faces
+    were found for (then most faces are searched again)."""
+    from scipy.spatial.transform import Rotation
+
+    from analyzer.symmetry import _Geometry, symmetry_group
+    rng = np.random.default_rng(0)
+    mesh = {"icosphere": trimesh.creation.icosphere(subdivisions=2),
+            "polytope": trimesh.Trimesh(random_polytope(rng, 200)).convex_hull,
+            "cylinder": trimesh.creation.cylinder(radius=1.0, height=0.7, sections=96)}[shape]
+    plan = analyze_part(mesh)
+    geo = _Geometry(plan.faces, plan.com, 1e-4)
+    assert geo.tree is not None
+    group = symmetry_group(plan.faces, plan.com).rotations
+    maps = list(group[:6]) + list(Rotation.random(4, random_state=1).as_matrix())
+    assign, again = geo.assign, []
+    for r in maps:
+        for turn in (1e-9, 1e-4, 1e-2, 0.2):
+            near = Rotation.from_rotvec(rng.normal(size=3) * turn).as_matrix() @ r
+            moved = geo.normals @ near.T
+            _, dist, idx = assign(moved, geo.rows)
+            geo.assign = lambda moved, rows: again.append(len(rows)) or assign(moved, rows)
+            fast = geo.reassign(r, moved, dist, idx)
+            del geo.assign
+            assert np.array_equal(fast, assign(geo.normals @ r.T, geo.rows)[0])
+    assert 0 < sum(again) < len(maps) * 4 * geo.n  # both: faces kept, and faces searched again
