@@ -171,3 +171,14 @@ def test_bulk_projection_equals_the_per_face_searches_on_hulls(part, monkeypatch
     assert _projections(hier, starts, False, ids, rank) == chosen == _projections(hier, starts, True, ids, rank)
     full_faces = (1 << hier.n) - 1
     assert _projections(hier, [full_faces], True) == _projections(hier, [full_faces], False)
+
+
+@pytest.mark.parametrize("size, high", [(0, 1), (1, 5), (7, 3), (5000, 40), (5000, 10 ** 9), (300, 2 ** 62)])
+def test_unique_inverse_equals_numpy(size, high):
+    """merge_levels' sort-based np.unique(return_inverse=True), and its fallback to
+    np.unique for values too large to pack with their positions."""
+    values = np.random.default_rng(size).integers(0, high, size=size, dtype=np.int64)
+    keys, inverse = classes.unique_inverse(values)
+    expected_keys, expected_inverse = np.unique(values, return_inverse=True)
+    assert np.array_equal(keys, expected_keys) and np.array_equal(inverse, expected_inverse)
+    assert keys.dtype == np.int64 and inverse.dtype == expected_inverse.dtype
