@@ -390,9 +390,13 @@ class _Group:
         # Distinct permutations are ordered by their first columns that tell them apart
         # (the images of two faces fix a rotation, so few): sort by those alone.
         width = 1
-        while width < self.geo.n and len(np.unique(table[:, :width], axis=0)) < len(keys):
+        while True:
+            order = np.lexsort(table[:, :width].T[::-1])
+            head = table[order, :width]
+            if width >= self.geo.n or np.all(np.any(head[1:] != head[:-1], axis=1)):
+                break
             width *= 2
-        keys = [keys[i] for i in np.lexsort(table[:, :width].T[::-1])]
+        keys = [keys[i] for i in order]
         rotations = np.array([self.rotations[k] for k in keys]).reshape(-1, 3, 3)
         perms = np.array([self.perms[k] for k in keys], dtype=np.int64).reshape(-1, self.geo.n)
         return rotations, perms
