@@ -87,9 +87,8 @@ def basin_areas(gm: GaussMap, settle: np.ndarray) -> np.ndarray:
         w = gm.apex[gm.edge_verts[owners, end]]
         area += np.bincount(fate, triangle_areas(w, x0, x1), n)
     # Crossed edges: their fates carried back across the regions they flow into.
-    rows = _crossed_pieces(gm, settle)
-    if rows[0]:
-        w_id, a, b, sign, f = (np.asarray(r) for r in rows)
+    if np.any(~roll):
+        w_id, a, b, sign, f = _crossed_pieces(gm, settle)
         area += np.bincount(f, sign * triangle_areas(gm.apex[w_id], a, b), n)
     return area
 
@@ -98,76 +97,140 @@ def _crossed_pieces(gm: GaussMap, settle: np.ndarray) -> tuple:
     """The pieces of every crossed edge with their fates, as rows (region, x0, x1, sign,
     fate) of the area sum: + for the region it is far boundary of, - for the one it flows
     into.  Regions are visited nearest the COM first, so the fates on a region's far
-    boundary are known when its near boundary is filled in."""
-    tracer_lists = (gm.apex.tolist(), gm.e1.tolist(), gm.e2.tolist())
-    apex, e1s, e2s = tracer_lists
-    nrm = gm.normals.tolist()
-    ptr, rface, redge = gm.ring_ptr.tolist(), gm.ring_face.tolist(), gm.ring_edge.tolist()
-    ang = np.arctan2(gm.ring_x[:, 1], gm.ring_x[:, 0]).tolist()
-    kind, verts, efaces = gm.kind.tolist(), gm.edge_verts.tolist(), gm.edge_faces.tolist()
-    to_second, saddle, settle_l = gm.to_second.tolist(), gm.saddle.tolist(), settle.tolist()
-    # pieces[e] = (points along the arc from n_i to n_j, fates of the pieces between them)
-    pieces = {}
-    rows = ([], [], [], [], [])
+    boundary are known when its near boundary is filled in.
 
-    def known(e):
-        if e in pieces:
-            return pieces[e]
-        i, j = efaces[e]
-        if to_second[e] < 0:
-            return [nrm[i], saddle[e], nrm[j]], [settle_l[i], settle_l[j]]
-        return [nrm[i], nrm[j]], [settle_l[j] if to_second[e] else settle_l[i]]
+    Most far boundaries flow to a single face: then each entry edge is one piece with that
+    fate, and no angle is needed.  Only the other regions sort their far boundary's pieces
+    by angle about w_a and cut their entry edges where the fate changes.  The loop keeps to
+    flat lists of numbers (building many small lists would spend its time in Python's
+    garbage collector)."""
+    n, n_vert = len(gm.normals), len(gm.apex)
+    ptr, redge = gm.ring_ptr, gm.ring_edge
+    owner = np.repeat(np.arange(n_vert), np.diff(ptr))
+    kind = gm.kind[redge]
+    crossed = kind != ROLL
+    entry = crossed & (gm.edge_verts[redge, np.maximum(kind - 1, 0)] == owner)
+    entry_t, far_t = np.flatnonzero(entry), np.flatnonzero(~entry)
+    exit_t = far_t[crossed[far_t]]
+    fi, fj = gm.edge_faces[:, 0], gm.edge_faces[:, 1]
+    split = gm.to_second < 0
+    # Until its region is done, an edge's pieces are the ROLL rule's: their common fate
+    # (-2: more than one).  A region's ROLL edges keep theirs: the region's common one
+    # (-1: no ROLL edge, -2: more than one).
+    edge_fate = np.where(split & (settle[fi] != settle[fj]), -2, np.where(gm.to_second == 1, settle[fj], settle[fi]))
+    roll_t = far_t[~crossed[far_t]]
+    o, g = owner[roll_t], edge_fate[redge[roll_t]]
+    region_fate = np.full(n_vert, -1)
+    region_fate[o] = g
+    region_fate[o[1:][(o[1:] == o[:-1]) & (g[1:] != g[:-1])]] = -2
+    far_ptr, exit_ptr, entry_ptr = (np.searchsorted(owner[t], np.arange(n_vert + 1)).tolist()
+                                    for t in (far_t, exit_t, entry_t))
+    # The entry edges' ends as angles about w_a, from n_i to n_j.
+    ang = np.arctan2(gm.ring_x[:, 1], gm.ring_x[:, 0])
+    nxt = entry_t + 1
+    wrap = nxt == ptr[owner[entry_t] + 1]
+    nxt[wrap] = ptr[owner[entry_t[wrap]]]
+    entry_e = redge[entry_t]
+    flip = gm.ring_face[entry_t] != fi[entry_e]
+    ap, aq = np.where(flip, ang[nxt], ang[entry_t]), np.where(flip, ang[entry_t], ang[nxt])
+    # _angle's dot products (its arithmetic order) for the far pieces' ends n_i, n_j and
+    # the saddle about w_a.
+    e1, e2 = gm.e1[owner[far_t]], gm.e2[owner[far_t]]
+    far_e = redge[far_t]
+    dots = []
+    for x in (gm.normals[fi[far_e]], gm.normals[fj[far_e]], gm.saddle[far_e]):
+        dots.append((x[:, 0] * e2[:, 0] + x[:, 1] * e2[:, 1] + x[:, 2] * e2[:, 2]).tolist())
+        dots.append((x[:, 0] * e1[:, 0] + x[:, 1] * e1[:, 1] + x[:, 2] * e1[:, 2]).tolist())
+    yi, xi, yj, xj, ys, xs = dots
+
+    apex, e1s, e2s, nrm = (x.ravel().tolist() for x in (gm.apex, gm.e1, gm.e2, gm.normals))
+    fi_l, fj_l, settle_l = fi.tolist(), fj.tolist(), settle.tolist()
+    split_l, to_second = split.tolist(), gm.to_second.tolist()
+    far_l, exit_l, entry_l = far_e.tolist(), redge[exit_t].tolist(), entry_e.tolist()
+    ap_l, aq_l = ap.tolist(), aq.tolist()
+    lo_l, hi_l = np.minimum(ap, aq).tolist(), np.maximum(ap, aq).tolist()
+    edge_fate_l, region_fate_l = edge_fate.tolist(), region_fate.tolist()
+    # An edge once its region is done: its fates piece_fate[piece_at[e]:][:piece_n[e]] along
+    # the arc from n_i to n_j, the points between them cut_xyz[3 * (cut_at[e] + k):][:3].
+    # Both lists grow in the order the edges are done.
+    n_edges = len(gm.kind)
+    piece_at, piece_n, cut_at = [-1] * n_edges, [1] * n_edges, [0] * n_edges
+    piece_fate, cut_xyz = [], []
 
     dist = np.linalg.norm(gm.vertices - gm.com, axis=1)
-    crossed = np.flatnonzero(gm.kind != ROLL)
-    near = gm.edge_verts[crossed, gm.kind[crossed] - 1]
-    for a in sorted(set(near.tolist()), key=lambda v: (dist[v], v)):
-        w, e1, e2 = apex[a], e1s[a], e2s[a]
-        lo, hi = ptr[a], ptr[a + 1]
-        k = hi - lo
-        starts, fates, entry = [], [], []
-        for t in range(lo, hi):
-            e = redge[t]
-            if kind[e] != ROLL and verts[e][kind[e] - 1] == a:
-                entry.append((e, t))
-                continue
-            pts, fs = known(e)
-            angles = [_angle(x, e1, e2) for x in pts]
-            for m, f in enumerate(fs):
-                starts.append(min(angles[m], angles[m + 1]))
-                fates.append(f)
+    near = np.unique(owner[entry_t])
+    near = near[np.lexsort((near, dist[near]))]
+    for a in near.tolist():
+        f = region_fate_l[a]
+        for e in exit_l[exit_ptr[a]:exit_ptr[a + 1]]:
+            if f == -1:
+                f = edge_fate_l[e]
+            elif edge_fate_l[e] != f:
+                f = -2
+                break
+        if f >= 0:
+            for at, e in enumerate(entry_l[entry_ptr[a]:entry_ptr[a + 1]], len(piece_fate)):
+                piece_at[e], edge_fate_l[e] = at, f
+                piece_fate.append(f)
+            continue
+        w, e1, e2 = apex[3 * a:3 * a + 3], e1s[3 * a:3 * a + 3], e2s[3 * a:3 * a + 3]
+        starts, fates = [], []
+        for m in range(far_ptr[a], far_ptr[a + 1]):
+            e = far_l[m]
+            ai, aj = math.atan2(yi[m], xi[m]), math.atan2(yj[m], xj[m])
+            at = piece_at[e]
+            if at < 0 and split_l[e]:
+                s = math.atan2(ys[m], xs[m])
+                starts += [min(ai, s), min(s, aj)]
+                fates += [settle_l[fi_l[e]], settle_l[fj_l[e]]]
+            elif at < 0:
+                starts.append(min(ai, aj))
+                fates.append(settle_l[fj_l[e] if to_second[e] else fi_l[e]])
+            else:
+                for k in range(cut_at[e], cut_at[e] + piece_n[e] - 1):
+                    ak = _angle(cut_xyz[3 * k:3 * k + 3], e1, e2)
+                    starts.append(min(ai, ak))
+                    ai = ak
+                starts.append(min(ai, aj))
+                fates += piece_fate[at:at + piece_n[e]]
         order = sorted(range(len(starts)), key=starts.__getitem__)
         starts = [starts[m] for m in order]
         fates = [fates[m] for m in order]
         change = [starts[m] for m in range(1, len(starts)) if fates[m] != fates[m - 1]]
-        for e, t in entry:
-            i, j = efaces[e]
-            fp = rface[t]
-            ap, aq = ang[t], ang[lo + (t - lo + 1) % k]
-            if fp != i:
-                ap, aq = aq, ap  # walk the arc from n_i to n_j
-            p, q = nrm[i], nrm[j]
-            lo_a, hi_a = min(ap, aq), max(ap, aq)
-            cuts = [c for c in change if lo_a < c < hi_a]
-            if aq < ap:
+        for m in range(entry_ptr[a], entry_ptr[a + 1]):
+            e, lo, hi = entry_l[m], lo_l[m], hi_l[m]
+            cuts = [c for c in change if lo < c < hi]
+            if aq_l[m] < ap_l[m]:
                 cuts.reverse()
-            angles = [ap] + cuts + [aq]
-            pts = [p] + [_on_arc(w, e1, e2, c, p, q) for c in cuts] + [q]
+            angles = [ap_l[m]] + cuts + [aq_l[m]]
             fs = []
-            for m in range(len(pts) - 1):
-                mid = 0.5 * (angles[m] + angles[m + 1])
-                idx = min(max(bisect.bisect_right(starts, mid) - 1, 0), len(starts) - 1)
-                fs.append(fates[idx])
-            pieces[e] = (pts, fs)
-            far = verts[e][2 - kind[e]]
-            for m, f in enumerate(fs):
-                for region, sign in ((far, 1.0), (a, -1.0)):
-                    rows[0].append(region)
-                    rows[1].append(pts[m])
-                    rows[2].append(pts[m + 1])
-                    rows[3].append(sign)
-                    rows[4].append(f)
-    return rows
+            for k in range(len(angles) - 1):
+                mid = 0.5 * (angles[k] + angles[k + 1])
+                fs.append(fates[min(max(bisect.bisect_right(starts, mid) - 1, 0), len(starts) - 1)])
+            piece_at[e], piece_n[e], cut_at[e] = len(piece_fate), len(fs), len(cut_xyz) // 3
+            piece_fate += fs
+            edge_fate_l[e] = fs[0] if fs.count(fs[0]) == len(fs) else -2
+            if cuts:
+                i, j = fi_l[e], fj_l[e]
+                p, q = nrm[3 * i:3 * i + 3], nrm[3 * j:3 * j + 3]
+                for c in cuts:
+                    cut_xyz += _on_arc(w, e1, e2, c, p, q)
+    # The rows: the pieces in the order their edges were done (each region's entry edges
+    # in ring order).
+    rank = np.empty(n_vert, dtype=np.int64)
+    rank[near] = np.arange(len(near))
+    done = entry_e[np.argsort(rank[owner[entry_t]], kind="stable")]
+    count = np.asarray(piece_n)[done]
+    edge = np.repeat(done, count)
+    k = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+    cut = n + np.asarray(cut_at)[edge] + k
+    x0 = np.where(k == 0, fi[edge], cut - 1)
+    x1 = np.where(k == np.repeat(count, count) - 1, fj[edge], cut)
+    points = np.concatenate([gm.normals, np.reshape(cut_xyz, (-1, 3))])
+    region = gm.edge_verts[edge, gm.kind[edge] - 1]
+    far = gm.edge_verts[edge, 2 - gm.kind[edge]]
+    return (np.stack([far, region], axis=1).ravel(), points[np.repeat(x0, 2)], points[np.repeat(x1, 2)],
+            np.tile([1.0, -1.0], len(edge)), np.repeat(np.asarray(piece_fate, dtype=np.int64), 2))
 
 
 def _angle(x, e1, e2) -> float:
@@ -175,18 +238,16 @@ def _angle(x, e1, e2) -> float:
 
 
 def _on_arc(w, e1, e2, phi, p, q) -> list:
-    """The point of the arc p-q on the great half-circle from w at angle phi."""
+    """The point of the arc p-q on the great half-circle from w at angle phi:
+    y = (w x r) x (p x q) for r = cos phi e1 + sin phi e2, normalised, on r's side."""
     c, s = math.cos(phi), math.sin(phi)
-    r = [c * e1[k] + s * e2[k] for k in range(3)]
-    m = _cross(w, r)
-    y = _cross(m, _cross(p, q))
-    norm = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2])
-    sign = 1.0 if y[0] * r[0] + y[1] * r[1] + y[2] * r[2] > 0 else -1.0
-    return [sign * y[k] / norm for k in range(3)]
-
-
-def _cross(a, b) -> list:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    r0, r1, r2 = c * e1[0] + s * e2[0], c * e1[1] + s * e2[1], c * e1[2] + s * e2[2]
+    m0, m1, m2 = w[1] * r2 - w[2] * r1, w[2] * r0 - w[0] * r2, w[0] * r1 - w[1] * r0
+    n0, n1, n2 = p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]
+    y0, y1, y2 = m1 * n2 - m2 * n1, m2 * n0 - m0 * n2, m0 * n1 - m1 * n0
+    norm = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    sign = 1.0 if y0 * r0 + y1 * r1 + y2 * r2 > 0 else -1.0
+    return [sign * y0 / norm, sign * y1 / norm, sign * y2 / norm]
 
 
 def solid_angle(faces: Faces, com: np.ndarray, stable: np.ndarray) -> np.ndarray:

@@ -1,6 +1,7 @@
 """The quasi-static drop model (analyzer/gaussmap.py, analyzer/drop.py): closed forms,
 invariants, trimesh's own solid-angle figure, and sampling checks against an independent
 event-by-event simulation of the same model (tests/rolling.py)."""
+import bisect
 import math
 
 import numpy as np
@@ -9,8 +10,8 @@ import trimesh
 from hypothesis import given, settings
 
 from analyzer import analyze_part
-from analyzer.drop import drop, solid_angle
-from analyzer.gaussmap import drop_points
+from analyzer.drop import _crossed_pieces, basin_areas, drop, solid_angle
+from analyzer.gaussmap import ROLL, drop_points, gauss_map, settle_map
 from analyzer.shapes import box, convex_mesh, prism, random_polytope
 from parts import random_parts
 from rolling import Roller
@@ -177,3 +178,118 @@ def test_exact_basins_match_sampled_drops_on_real_meshes(real_meshes, mesh):
     # And the independent simulation on a few hundred of the same drops.
     roller = Roller(np.vstack(plan.faces.polygons), plan.com, plan.faces.normals)
     assert ends[:200].tolist() == [roller.settle(x) for x in u[:200]]
+
+
+def _reference_crossed_pieces(gm, settle):
+    """The crossed edges' rows as drop.py first computed them (every region's whole ring,
+    in Python lists, an angle per point): the reference ``_crossed_pieces`` must match bit
+    for bit."""
+    apex, e1s, e2s, nrm = gm.apex.tolist(), gm.e1.tolist(), gm.e2.tolist(), gm.normals.tolist()
+    ptr, rface, redge = gm.ring_ptr.tolist(), gm.ring_face.tolist(), gm.ring_edge.tolist()
+    ang = np.arctan2(gm.ring_x[:, 1], gm.ring_x[:, 0]).tolist()
+    kind, verts, efaces = gm.kind.tolist(), gm.edge_verts.tolist(), gm.edge_faces.tolist()
+    to_second, saddle, settle_l = gm.to_second.tolist(), gm.saddle.tolist(), settle.tolist()
+    cross = lambda a, b: [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    dot = lambda a, b: a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    def on_arc(w, e1, e2, phi, p, q):
+        c, s = math.cos(phi), math.sin(phi)
+        r = [c * e1[k] + s * e2[k] for k in range(3)]
+        y = cross(cross(w, r), cross(p, q))
+        norm = math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2])
+        sign = 1.0 if dot(y, r) > 0 else -1.0
+        return [sign * y[k] / norm for k in range(3)]
+
+    pieces = {}
+    rows = ([], [], [], [], [])
+
+    def known(e):
+        if e in pieces:
+            return pieces[e]
+        i, j = efaces[e]
+        if to_second[e] < 0:
+            return [nrm[i], saddle[e], nrm[j]], [settle_l[i], settle_l[j]]
+        return [nrm[i], nrm[j]], [settle_l[j] if to_second[e] else settle_l[i]]
+
+    dist = np.linalg.norm(gm.vertices - gm.com, axis=1)
+    crossed = np.flatnonzero(gm.kind != ROLL)
+    near = gm.edge_verts[crossed, gm.kind[crossed] - 1]
+    for a in sorted(set(near.tolist()), key=lambda v: (dist[v], v)):
+        w, e1, e2 = apex[a], e1s[a], e2s[a]
+        lo, hi = ptr[a], ptr[a + 1]
+        k = hi - lo
+        starts, fates, entry = [], [], []
+        for t in range(lo, hi):
+            e = redge[t]
+            if kind[e] != ROLL and verts[e][kind[e] - 1] == a:
+                entry.append((e, t))
+                continue
+            pts, fs = known(e)
+            angles = [math.atan2(dot(x, e2), dot(x, e1)) for x in pts]
+            for m, f in enumerate(fs):
+                starts.append(min(angles[m], angles[m + 1]))
+                fates.append(f)
+        order = sorted(range(len(starts)), key=starts.__getitem__)
+        starts = [starts[m] for m in order]
+        fates = [fates[m] for m in order]
+        change = [starts[m] for m in range(1, len(starts)) if fates[m] != fates[m - 1]]
+        for e, t in entry:
+            i, j = efaces[e]
+            ap, aq = ang[t], ang[lo + (t - lo + 1) % k]
+            if rface[t] != i:
+                ap, aq = aq, ap
+            p, q = nrm[i], nrm[j]
+            lo_a, hi_a = min(ap, aq), max(ap, aq)
+            cuts = [c for c in change if lo_a < c < hi_a]
+            if aq < ap:
+                cuts.reverse()
+            angles = [ap] + cuts + [aq]
+            pts = [p] + [on_arc(w, e1, e2, c, p, q) for c in cuts] + [q]
+            fs = []
+            for m in range(len(pts) - 1):
+                mid = 0.5 * (angles[m] + angles[m + 1])
+                idx = min(max(bisect.bisect_right(starts, mid) - 1, 0), len(starts) - 1)
+                fs.append(fates[idx])
+            pieces[e] = (pts, fs)
+            far = verts[e][2 - kind[e]]
+            for m, f in enumerate(fs):
+                for region, sign in ((far, 1.0), (a, -1.0)):
+                    rows[0].append(region)
+                    rows[1].append(pts[m])
+                    rows[2].append(pts[m + 1])
+                    rows[3].append(sign)
+                    rows[4].append(f)
+    return tuple(np.asarray(r) for r in rows)
+
+
+def _assert_rows_match_the_reference(plan):
+    gm = gauss_map(plan.faces, plan.com)
+    settle = settle_map(plan.faces, gm, plan.transitions.stable)
+    want = _reference_crossed_pieces(gm, settle)
+    got = _crossed_pieces(gm, settle)
+    assert len(want[0]), "no crossed edge: nothing compared"
+    for w, g in zip(want, got):
+        assert g.dtype == w.dtype and g.shape == w.shape and g.tobytes() == w.tobytes()
+    basin_areas(gm, settle)  # and the rows' sum runs
+
+
+@pytest.mark.parametrize("mesh", ["busted.STL", "idler_riser.STL", "featuretype.STL", "fuze.obj", "angle_block.STL", "plate_holes.STL"])
+def test_crossed_pieces_match_the_reference_on_real_meshes(real_meshes, mesh):
+    """Bit for bit: the regions whose far boundary has one fate skip the angles."""
+    _assert_rows_match_the_reference(analyze_part(real_meshes / mesh))
+
+
+def test_crossed_pieces_match_the_reference_on_a_large_random_polytope():
+    rng = np.random.default_rng(0)
+    pts = random_polytope(rng, 400)
+    _assert_rows_match_the_reference(analyze_part(pts, com=0.6 * pts.mean(axis=0) + 0.4 * pts[0]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(random_parts(min_points=8, max_points=40))
+def test_crossed_pieces_match_the_reference_on_random_parts(part):
+    pts, com = part
+    plan = analyze_part(pts, com=com)
+    gm = gauss_map(plan.faces, plan.com)
+    if np.any(gm.kind != ROLL):
+        _assert_rows_match_the_reference(plan)
