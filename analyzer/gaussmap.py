@@ -100,9 +100,15 @@ class GaussMap(ReadOnlyArrays):
         out = np.full(len(a), -1, dtype=np.int64)
         live = np.arange(len(a))
         ptr = self.ring_ptr
+        # Each corner's next one round its ring, and the side from the one to the other.
+        nxt = np.arange(len(self.ring_face)) + 1
+        nxt[ptr[1:] - 1] = ptr[:-1]
+        sides = self.ring_x[nxt] - self.ring_x
+        # The lines that reach a ROLL edge, their edges and points: resolved together at the end.
+        rolled, roll_e, roll_u = [], [], []
         for _ in range(len(self.apex) + 1):
             if not len(live):
-                return out
+                break
             r, x = a[live], u[live]
             w, e1, e2 = self.apex[r], self.e1[r], self.e2[r]
             z = np.einsum("ij,ij->i", x, w)
@@ -111,11 +117,8 @@ class GaussMap(ReadOnlyArrays):
             count = ptr[r + 1] - ptr[r]
             line = np.repeat(np.arange(len(live)), count)
             first = np.cumsum(count) - count
-            side = np.arange(len(line)) - first[line]
-            c0 = ptr[r][line] + side
-            c1 = ptr[r][line] + (side + 1) % count[line]
-            xa, xb = self.ring_x[c0], self.ring_x[c1]
-            d = xb - xa
+            c0 = np.arange(len(line)) + np.repeat(ptr[r] - first, count)
+            xa, d = self.ring_x[c0], sides[c0]
             q = p[line]
             det = -q[:, 0] * d[:, 1] + q[:, 1] * d[:, 0]
             rhs = xa - q
@@ -135,15 +138,16 @@ class GaussMap(ReadOnlyArrays):
             corner_a, corner_b = along <= _CORNER, along >= 1 - _CORNER
             hit = corner_a | corner_b
             out[live[corner_a]] = self.ring_face[c0[best[corner_a]]]
-            out[live[corner_b]] = self.ring_face[c1[best[corner_b]]]
+            out[live[corner_b]] = self.ring_face[nxt[c0[best[corner_b]]]]
             pt = xa[best] + along[:, None] * d[best]
             nu = w + pt[:, :1] * e1 + pt[:, 1:] * e2
             nu /= np.linalg.norm(nu, axis=1)[:, None]
             e = self.ring_edge[c0[best]]
             kind = self.kind[e]
             roll = ~hit & (kind == ROLL)
-            if roll.any():  # (most rounds of a long pivot chain have none)
-                out[live[roll]] = self.roll_targets(e[roll], nu[roll])
+            rolled.append(live[roll])
+            roll_e.append(e[roll])
+            roll_u.append(nu[roll])
             cross_ = ~hit & (kind != ROLL)
             near = self.edge_verts[e, np.maximum(kind - 1, 0)]
             # Leaving through an edge that flows into this region: only roundoff at the
@@ -156,7 +160,11 @@ class GaussMap(ReadOnlyArrays):
             a[live[go]] = near[go]
             u[live[go]] = nu[go]
             live = live[go]
-        raise GeometryError("the quasi-static flow did not reach an edge (inconsistent hull)")
+        else:
+            raise GeometryError("the quasi-static flow did not reach an edge (inconsistent hull)")
+        if rolled:
+            out[np.concatenate(rolled)] = self.roll_targets(np.concatenate(roll_e), np.concatenate(roll_u))
+        return out
 
 
 #: A ray leaving a region within this fraction of a side from its end is at the corner.
