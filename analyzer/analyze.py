@@ -6,7 +6,6 @@ radians inside.
 """
 from __future__ import annotations
 
-import weakref
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -28,7 +27,7 @@ from .margins import DEFAULT_COM_TOLERANCE, PlanMargins, angle_spread, parse_com
 from .mass import center_of_mass, gyration
 from .meshio import load_mesh
 from .poses import PoseDeclaration, Poses, part_poses
-from .probability import DynamicWobbling, PartProbabilities, Wobbling
+from .probability import WOBBLINGS, DynamicWobbling, PartProbabilities, Wobbling
 from .spectrum import Spectrum, angle_spectrum, margin_tilts
 from .strategy import Planner, Strategy
 from .sweep import sample_wobbles, wobble_table
@@ -323,8 +322,8 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     try:
         # Planned again with the same centre of mass (another feeder): the same drop
         # model and kernels.
-        if same and again in _WOBBLINGS:
-            wobbling = _WOBBLINGS[again].for_feeder(feeder)
+        if same and again in WOBBLINGS:
+            wobbling = WOBBLINGS[again].for_feeder(feeder)
         elif graphs is None:
             wobbling = Wobbling(faces, trans, c, feeder)
         else:
@@ -364,13 +363,8 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
         gyration=J, inertia_source=inertia_source, wobbles=graphs, probabilities=probabilities,
     )
     if wobbling is not None:
-        _WOBBLINGS[plan] = wobbling
+        WOBBLINGS[plan] = wobbling
     return plan
-
-
-#: Each plan's wobbles (kernels by tilt), kept while the plan lives for planning it again
-#: (``Wobbling.for_feeder``); not part of the plan, whose fields are its results.
-_WOBBLINGS: "weakref.WeakKeyDictionary[PartPlan, Wobbling]" = weakref.WeakKeyDictionary()
 
 
 def _dynamic_spectrum(graphs: WobbleGraphs, angle: np.ndarray, max_tilt: float) -> Spectrum:

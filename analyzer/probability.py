@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import copy
 import math
+import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -392,6 +393,12 @@ def _absorbing(chain: markov.Chain) -> dict:
     return dict(zip(idx, bits))
 
 
+#: Each plan's wobbles (kernels by tilt), kept while the plan lives: for planning it again
+#: (``Wobbling.for_feeder``) and for its kernels at other tilts (``wobble_kernel``); not part
+#: of the plan, whose fields are its results.  Filled by ``analyze.analyze_part``.
+WOBBLINGS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 # ----------------------------------------------------------------------------- Python API
 def drop_distribution(plan) -> np.ndarray:
     """(n,) the quasi-static drop distribution over a ``PartPlan``'s face ids (exact)."""
@@ -405,18 +412,43 @@ def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
     row i is the distribution of the face the part rests on after one wobble from face i:
     the plan's model's wobble (``physical`` and ``paper``: the quasi-static one,
     ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included)."""
-    stable = np.asarray(plan.transitions.stable)
-    if plan.params.model == "dynamic":
-        part = rigid_part(plan.faces, plan.com, plan.gyration, plan.params.restitution, plan.params.stable_tol)
-        w = DynamicWobbling(plan.faces, plan.transitions, plan.com, plan.feeder, part,
-                            sample_wobbles(part, np.flatnonzero(stable)))
-        w._make([math.radians(tilt_deg)])
-        k = w.made[math.radians(tilt_deg)][1]
-        return k if isinstance(k, np.ndarray) else k.toarray()
-    settle = (plan.probabilities.drop if plan.probabilities is not None
-              else drop(plan.faces, plan.com, stable)[0]).settles_on
-    t = tips(plan.faces, plan.com, stable)
-    return kernel(t, math.radians(tilt_deg), tilted_landing(settle), settle)
+    return _kernel_at(plan, math.radians(tilt_deg))
+
+
+def _kernel_at(plan, tilt: float) -> np.ndarray:
+    """``wobble_kernel`` at ``tilt`` radians, from the plan's own wobbles where they are kept."""
+    wobbling = WOBBLINGS.get(plan)
+    if wobbling is None:
+        wobbling = WOBBLINGS[plan] = _wobbling(plan)
+    wobbling._make([tilt])
+    k = wobbling.made[tilt][1]
+    return k if isinstance(k, np.ndarray) else k.toarray()
+
+
+def _wobbling(plan) -> Wobbling:
+    """A plan's wobbles made afresh (a plan without probabilities, or unpickled)."""
+    if plan.params.model != "dynamic":
+        return Wobbling(plan.faces, plan.transitions, plan.com, plan.feeder)
+    part = rigid_part(plan.faces, plan.com, plan.gyration, plan.params.restitution, plan.params.stable_tol)
+    return DynamicWobbling(plan.faces, plan.transitions, plan.com, plan.feeder, part,
+                           sample_wobbles(part, np.flatnonzero(plan.transitions.stable)))
+
+
+def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
+    """The plan's own odds of a replay (``analyzer simulate``): the probability that its
+    model's kernels leave a part on one of ``outcome`` after ``wobbles`` wobbles at each of
+    ``tilts`` (radians) in turn, averaged over the start faces ``starts`` (None: parts
+    arriving with the plan's start distribution, as random drops do)."""
+    n = plan.faces.n
+    if starts is None:
+        if plan.probabilities is None:
+            raise ValueError("the plan has no start distribution (no probabilities)")
+        p = plan.probabilities.start[None, :]
+    else:
+        p = np.eye(n)[list(starts)]
+    for tilt in tilts:
+        p = p @ np.linalg.matrix_power(_kernel_at(plan, tilt), wobbles)
+    return float(p[:, list(outcome)].sum(axis=1).mean())
 
 
 # ----------------------------------------------------------------------------- JSON fields

@@ -144,7 +144,7 @@ def test_planning_again_for_another_feeder_reuses_the_wobbles_and_changes_no_res
     # The drop model and the kernels do not depend on the feeder: a part planned again with
     # another tilt accuracy or maximum tilt shares them, and its document is the one a
     # fresh plan with that feeder gets, byte for byte.
-    from analyzer.analyze import _WOBBLINGS
+    from analyzer.probability import WOBBLINGS
     from analyzer.serialize import dumps
 
     params = PlanParams(advice_budget=0)
@@ -152,14 +152,14 @@ def test_planning_again_for_another_feeder_reuses_the_wobbles_and_changes_no_res
     plan = analyze_part(mesh, params=params)
     for feeder in (Feeder(tilt_accuracy_deg=0.25), Feeder(max_tilt_deg=40.0), Feeder(settle_probability=0.9)):
         again = analyze_part(plan, params=params, feeder=feeder)
-        assert _WOBBLINGS[again].made is _WOBBLINGS[plan].made
-        assert _WOBBLINGS[again].drop is _WOBBLINGS[plan].drop
+        assert WOBBLINGS[again].made is WOBBLINGS[plan].made
+        assert WOBBLINGS[again].drop is WOBBLINGS[plan].drop
         fresh = plan_to_dict(analyze_part(mesh, params=params, feeder=feeder))
         # (a plan from hull faces does not know the file's triangles)
         fresh.update(com_source="given", n_triangles=0, watertight=False)
         assert dumps(plan_to_dict(again)) == dumps(fresh)
     moved = analyze_part(plan, params=params, com=plan.com + 0.01 * plan.faces.normals[0])
-    assert _WOBBLINGS[moved].drop is not _WOBBLINGS[plan].drop  # another COM: its own drop model
+    assert WOBBLINGS[moved].drop is not WOBBLINGS[plan].drop  # another COM: its own drop model
 
 
 # -- the flag, the recommendation, the summary, the settings --------------------------

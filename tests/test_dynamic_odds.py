@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from analyzer import PlanParams, analyze_part, wobble_kernel
+from analyzer.probability import replay_odds
 from analyzer import dynamics as dy
 from analyzer.feeder import Feeder
 from analyzer.serialize import plan_to_dict
@@ -162,7 +163,7 @@ def test_a_part_that_rolls_away_stops_on_a_face_it_rolled_over():
 def test_planning_again_for_another_feeder_gives_a_fresh_plans_odds():
     """A dynamic plan planned again for another feeder (advice.py) shares its kernels and
     keeps the part's inertia: the document is a fresh plan's, byte for byte."""
-    from analyzer.analyze import _WOBBLINGS
+    from analyzer.probability import WOBBLINGS
     from analyzer.serialize import dumps
 
     path = "catalogs/demo/misc/tetrahedron.stl"
@@ -170,8 +171,25 @@ def test_planning_again_for_another_feeder_gives_a_fresh_plans_odds():
     plan = analyze_part(path, params=params)
     for feeder in (Feeder(wobble_s=3.0, max_repetitions=5), Feeder(settle_probability=0.9)):
         again = analyze_part(plan, params=params, feeder=feeder)
-        assert _WOBBLINGS[again].made is _WOBBLINGS[plan].made
+        assert WOBBLINGS[again].made is WOBBLINGS[plan].made
         fresh = plan_to_dict(analyze_part(path, params=params, feeder=feeder))
         # (a plan from hull faces does not know the file's triangles)
         fresh.update(com_source="given", n_triangles=0, watertight=False)
         assert dumps(plan_to_dict(again)) == dumps(fresh)
+
+
+def test_replay_odds_are_the_kernels_powers():
+    """``replay_odds`` (what ``analyzer simulate`` sets beside the simulator's success):
+    from one face and one wobble, the kernel row's mass on the outcome; from the start
+    distribution and k wobbles per step, start times the k-th powers in turn."""
+    plan = analyze_part("catalogs/demo/misc/tetrahedron.stl", params=DYNAMIC)
+    odds = plan.probabilities.odds(plan.outcomes[0].actions)
+    tilts = [s.tilt for s in odds.steps]
+    kern = wobble_kernel(plan, math.degrees(tilts[0]))
+    target = plan.outcomes[0].outcome
+    for f in np.flatnonzero(plan.transitions.stable).tolist():
+        assert replay_odds(plan, tilts[:1], target, 1, [f]) == pytest.approx(kern[f, list(target)].sum(), abs=1e-12)
+    p = plan.probabilities.start
+    for t in tilts:
+        p = p @ np.linalg.matrix_power(wobble_kernel(plan, math.degrees(t)), 7)
+    assert replay_odds(plan, tilts, target, 7) == pytest.approx(p[list(target)].sum(), abs=1e-12)

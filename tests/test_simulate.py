@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from analyzer import analyze_part
 from analyzer.cli import main
+from analyzer.probability import replay_odds
 from analyzer.shapes import convex_mesh, random_polytope
 from analyzer.simulate.orientation import face_down, face_tolerances, resting_face, resting_rotation
 from analyzer.simulate.results import ReplayResult, StartResult, WobbleRecord
@@ -127,9 +128,16 @@ def test_results_counts():
     assert d["wobbles"] == 4 and d["wobbles_outside_model"] == 1
     assert d["outside_model"] == [{"step": 0, "from": 2, "to": 3, "count": 1}]
     assert d["tilts_deg"] == [round(math.degrees(0.5), 9)]
+    assert d["model_success_rate"] is None  # (a result made without a plan's odds)
 
 
 # -- MuJoCo (the test extra installs it) ---------------------------------------------------
+def r_plan():
+    from analyzer.meshio import load_mesh
+
+    return analyze_part(load_mesh(DEMO / "misc" / "tetrahedron.stl"))
+
+
 def tetrahedron_replay(seed, wobbles, gif=None):
     from analyzer.meshio import load_mesh
     from analyzer.simulate.run import simulate_plan
@@ -152,6 +160,9 @@ def test_tetrahedron_replay_ends_as_planned():
     # Every other start that moved ended on 0, and moving is what it took.
     assert all(s.success == (s.settled_in[0] > 0) for s in others)
     assert d["success"] >= 3
+    # Beside it, what the plan's own kernel expects of the same starts and wobbles.
+    assert d["model_success_rate"] == pytest.approx(
+        replay_odds(r_plan(), r.tilts, (0,), 15, [0, 1, 2, 3]), abs=1e-6)
 
 
 def test_random_drops_start_on_resting_faces():
@@ -163,6 +174,9 @@ def test_random_drops_start_on_resting_faces():
     assert len(r.starts) == 3 and all(s.start is None for s in r.starts)
     assert all(s.placed in (0, 1, 2, 3) for s in r.starts)  # every face of a tetrahedron rests
     assert len({s.wobbles[0].azimuth for s in r.starts}) == 3  # each drop its own random stream
+    # Random drops: the model's odds from its start distribution.
+    plan = analyze_part(mesh)
+    assert r.model_success_rate == pytest.approx(replay_odds(plan, r.tilts, r.outcome, 1), abs=1e-12)
 
 
 def test_same_seed_same_result_and_seeds_differ():

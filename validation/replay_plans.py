@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analyzer import PlanParams, analyze_part, wobble_kernel
+from analyzer import PlanParams, analyze_part
 from analyzer.meshio import load_mesh
 from analyzer.shapes import Coin, convex_mesh, random_polytope
 from analyzer.simulate.body import rigid_part
@@ -84,16 +84,6 @@ def traced(schedule, result) -> str:
     return "; ".join(parts) or "none"
 
 
-def expected_starts(plan, schedule, wobbles: int) -> float:
-    """The plan's own odds of the replay: summed over the starts (every resting face), the
-    probability that its model's wobble kernels (``analyzer.wobble_kernel``) leave a part
-    starting there on the promised faces after ``wobbles`` wobbles per step."""
-    p = np.eye(plan.faces.n)[list(schedule.resting)]
-    for step in schedule.steps:
-        p = p @ np.linalg.matrix_power(wobble_kernel(plan, math.degrees(step.tilt)), wobbles)
-    return float(p[:, list(schedule.outcome)].sum())
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="physical", help="the planner's transition model (default physical)")
@@ -125,8 +115,9 @@ def main(argv=None) -> int:
         results = [replay(table, schedule, name, wobbles=k, seed=args.seed, settings=SETTINGS,
                           engine_name=args.engine) for k in counts]
         tilts = ", ".join(f"{math.degrees(s.tilt):.2f}°" for s in schedule.steps)
-        ended = " | ".join(f"{r.n_success}/{len(r.starts)} ({expected_starts(plan, schedule, k):.1f})"
-                           for r, k in zip(results, counts))
+        # Beside each count, what the plan's own wobble kernels expect of the same starts.
+        ended = " | ".join(f"{r.n_success}/{len(r.starts)} ({r.model_success_rate * len(r.starts):.1f})"
+                           for r in results)
         outside = []
         for r in results:
             n_out, n = sum(r.outside().values()), len(r.all_wobbles())

@@ -16,6 +16,8 @@ from typing import Protocol
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..errors import GeometryError
+from ..probability import replay_odds
 from .orientation import face_tolerances, resting_face, resting_rotation
 from .results import ReplayResult, StartResult, WobbleRecord
 from .schedule import Schedule
@@ -84,7 +86,13 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
             break
         rng = np.random.default_rng([seed, i])
         results.append(replay_start(engine, schedule, normals, tolerances, rng, wobbles, settings, start))
+    tilts = tuple(s.tilt for s in schedule.steps)
+    try:  # the plan's own odds of these starts (random drops: its start distribution)
+        expected = replay_odds(schedule.plan, tilts, schedule.outcome, wobbles,
+                               None if drops is not None else [s.start for s in results])
+    except (GeometryError, ValueError):
+        expected = None
     return ReplayResult(part=part_name, model=schedule.plan.params.model, engine=engine_name,
-                        actions=tuple(s.action for s in schedule.steps), tilts=tuple(s.tilt for s in schedule.steps),
+                        actions=tuple(s.action for s in schedule.steps), tilts=tilts,
                         outcome=schedule.outcome, wobbles_per_step=wobbles, seed=seed, starts=tuple(results),
-                        complete=complete)
+                        complete=complete, model_success_rate=expected if results else None)

@@ -56,7 +56,9 @@ class StartResult:
 class ReplayResult:
     """A plan replayed: the strategy (actions, tilts in radians, promised outcome), the
     replay's parameters and every start's result.  ``complete`` is False when the time
-    limit stopped the replay before every start ran."""
+    limit stopped the replay before every start ran.  ``model_success_rate``: what the
+    plan's own wobble kernels expect of the same starts (``probability.replay_odds``;
+    None without probabilities)."""
 
     part: str
     model: str
@@ -68,6 +70,7 @@ class ReplayResult:
     seed: int
     starts: tuple
     complete: bool = True
+    model_success_rate: float | None = None
 
     @property
     def n_success(self) -> int:
@@ -110,6 +113,7 @@ class ReplayResult:
             "starts": len(self.starts),
             "success": self.n_success,
             "success_rate": None if self.success_rate is None else round(self.success_rate, 6),
+            "model_success_rate": None if self.model_success_rate is None else round(self.model_success_rate, 6),
             "step_success_rate": [None if r is None else round(r, 6) for r in self.step_success()],
             "wobbles": len(wob),
             "wobbles_outside_model": sum(outside.values()),

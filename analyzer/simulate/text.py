@@ -21,7 +21,9 @@ def replay_text(r: ReplayResult, engine_version: str = "") -> str:
         lines.append("  stopped by the time limit before every start ran")
     n = len(r.starts)
     if n:
-        lines.append(f"  ended as planned: {r.n_success}/{n} ({100 * r.n_success / n:.0f} %)")
+        expects = "" if r.model_success_rate is None else \
+            f"; the plan's {r.model} model expects {100 * r.model_success_rate:.0f} % ({r.model_success_rate * n:.1f})"
+        lines.append(f"  ended as planned: {r.n_success}/{n} ({100 * r.n_success / n:.0f} %){expects}")
     for i, (t, rate) in enumerate(zip(r.tilts, r.step_success())):
         settled = sorted(s.settled_in[i] for s in r.starts)
         if settled:
