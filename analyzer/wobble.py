@@ -243,19 +243,39 @@ class _Items:
     is on, the arc (start in [0, 2 pi) in that face's frame, width at most a half-turn),
     the tilt at which it reached the face, tan(tau) = k / cos(psi - a) over the arc (k < 0:
     the wobble's own tilt), tan of the wobble's tilt ``top``, and the faces it passed in
-    the current phase."""
+    the current phase.
 
-    FIELDS = ("origin", "face", "start", "width", "k", "a", "top", "path")
+    Stored as three tables, so that taking or joining items is three array operations
+    (a round of the wobble takes and joins its items many times, mostly a few dozen of
+    them: the operations' fixed cost is what counts): ``f`` (5, m) floats, the rows start,
+    width, k, a, top; ``i`` (2, m) ints, the rows origin, face; ``path`` (m, P), padded with
+    -1 on the right.  The tables are C-ordered, so each row is a contiguous array."""
 
-    def __init__(self, origin, face, start, width, k, a, top, path):
-        self.origin, self.face, self.start, self.width, self.k, self.a, self.top, self.path = (
-            origin, face, start, width, k, a, top, path)
+    __slots__ = ("f", "i", "path")
+
+    def __init__(self, f, i, path):
+        self.f, self.i, self.path = f, i, path
+
+    @classmethod
+    def of(cls, origin, face, start, width, k, a, top, path) -> "_Items":
+        return cls(np.array([start, width, k, a, top], dtype=np.float64), np.array([origin, face], dtype=np.int64),
+                   path)
+
+    origin = property(lambda self: self.i[0])
+    face = property(lambda self: self.i[1])
+    start = property(lambda self: self.f[0])
+    width = property(lambda self: self.f[1])
+    k = property(lambda self: self.f[2])
+    a = property(lambda self: self.f[3])
+    top = property(lambda self: self.f[4])
 
     def __len__(self):
-        return len(self.origin)
+        return self.i.shape[1]
 
-    def take(self, keep):
-        return _Items(*(getattr(self, f)[keep] for f in self.FIELDS))
+    def take(self, keep) -> "_Items":
+        """The items ``keep`` (a mask or indices)."""
+        keep = keep.nonzero()[0] if keep.dtype == bool else keep  # (1-d: flatnonzero without its wrappers)
+        return _Items(self.f.take(keep, axis=1), self.i.take(keep, axis=1), self.path.take(keep, axis=0))
 
     @staticmethod
     def join(a: "_Items", b: "_Items") -> "_Items":
@@ -265,7 +285,7 @@ class _Items:
             return a
         if not len(a):
             return b
-        return _Items(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in _Items.FIELDS[:-1]),
+        return _Items(np.concatenate([a.f, b.f], axis=1), np.concatenate([a.i, b.i], axis=1),
                       _stack_paths(a.path, b.path))
 
 
@@ -343,12 +363,17 @@ class _QuasiStatic:
         order = np.argsort(cols[6], kind="stable")
         self.now = tuple(c[order] for c in cols)
         # Per kind of row: each face's first row and row count, and the sectors widened by
-        # _SECTOR_MARGIN (``_pairs``), found once for every round.
-        self.sectors, self._sorted = {}, {}
+        # _SECTOR_MARGIN (``_pairs``), found once for every round; and the rows' floats as
+        # one table, so that a round gathers a pair's in one operation (rows: sector start
+        # and width, phi, tan_e, gain, sign, cos phi, sin phi), and the faces beyond.
+        self.sectors, self._sorted, self.table = {}, {}, {}
         for key, cols in (("now", self.now), *self.edges.items()):
             ptr = np.searchsorted(cols[6], np.arange(n + 1))
             self.sectors[key] = (ptr[:-1], np.diff(ptr), np.mod(cols[0] - _SECTOR_MARGIN, TWO_PI),
                                  cols[1] + 2 * _SECTOR_MARGIN)
+            sign = cols[7] if key == "now" else np.zeros(len(cols[0]))
+            self.table[key] = (np.array([cols[0], cols[1], cols[2], cols[3], cols[5], sign,
+                                         np.cos(cols[2]), np.sin(cols[2])]), cols[4])
 
     def _pairs(self, items: _Items, key: str):
         """Every item against every edge of its face of one kind whose sector its arc meets
@@ -402,17 +427,19 @@ class _QuasiStatic:
         order = np.lexsort((row[mine], item[mine]))
         return item[mine][order], row[mine][order]
 
-    def _cut(self, items: _Items, item, c, v, dst, gain, k, a) -> tuple:
-        """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item): the
-        pieces crossing into dst (reaching it at tan tau = k / cos(psi - a) in the current
-        frame) and the pieces left over."""
-        start = items.start[item]
-        rel, size = _overlap(start, items.width[item], c, v)
-        moves = np.flatnonzero(size > NEGLIGIBLE)
-        item, start, rel, size, dst, gain, k, a = (x[moves] for x in (item, start, rel, size, dst, gain, k, a))
-        crossed = _Items(items.origin[item], dst, np.mod(start + rel + gain, TWO_PI), size, k,
-                         np.mod(a + gain, TWO_PI), items.top[item],
-                         np.concatenate([items.path[item], items.face[item][:, None]], axis=1))
+    def _cut(self, items: _Items, item, mine, c, v, dst, gain, k, a) -> tuple:
+        """Cut the items' arcs by per-pair arcs [c, c + v] (disjoint for one item; ``mine``:
+        the pairs' items' float table, ``items.f.take(item, axis=1)``): the pieces crossing
+        into dst (reaching it at tan tau = k / cos(psi - a) in the current frame) and the
+        pieces left over."""
+        rel, size = _overlap(mine[0], mine[1], c, v)
+        moves = (size > NEGLIGIBLE).nonzero()[0]
+        start, rel, size, gain, k, a, top = np.array([mine[0], rel, size, gain, k, a, mine[4]]).take(moves, axis=1)
+        item, dst = item[moves], dst[moves]
+        ints = items.i.take(item, axis=1)
+        crossed = _Items(np.array([np.mod(start + rel + gain, TWO_PI), size, k, np.mod(a + gain, TWO_PI), top]),
+                         np.array([ints[0], dst]),
+                         np.concatenate([items.path.take(item, axis=0), ints[1][:, None]], axis=1))
         # Per item the gaps between its pieces in order along its arc, from 0 to its width:
         # item i's count_i + 1 gaps come after those of the items before it, so the p-th
         # piece (sorted) ends gap p + item[p] and starts the next one.
@@ -424,46 +451,50 @@ class _QuasiStatic:
         g0[at + 1] = rel + size
         g1[at] = rel
         gap = g1 - g0
-        keep = gap > NEGLIGIBLE
+        keep = (gap > NEGLIGIBLE).nonzero()[0]
         o = owner[keep]
-        left = _Items(items.origin[o], items.face[o], np.mod(items.start[o] + g0[keep], TWO_PI), gap[keep],
-                      items.k[o], items.a[o], items.top[o], items.path[o])
-        return crossed, left
+        f = items.f.take(o, axis=1)
+        f[0] = np.mod(f[0] + g0[keep], TWO_PI)
+        f[1] = gap[keep]
+        return crossed, _Items(f, items.i.take(o, axis=1), items.path.take(o, axis=0))
 
     def _at_once(self, items: _Items) -> tuple:
         """Immediate moves on reaching a face (items with a tilt function): across exit
         edges G is beyond, entry edges G is short of, and where the ray misses the face."""
-        c, v, phi, tan_e, dst, gain, _, sign = self.now
         item, row = self._pairs(items, "now")
-        k, a = items.k[item], items.a[item]
+        floats, dst = self.table["now"]
+        c, v, _, te, gain, sg, cos_phi, sin_phi = floats.take(row, axis=1)
+        mine = items.f.take(item, axis=1)
+        k, a = mine[2], mine[3]
         # h tan(tau) vs the edge distance along psi, both over h:
         #   k cos(psi - phi) > tan_e cos(psi - a)   (G beyond an exit)
         #   k cos(psi - phi) < tan_e cos(psi - a)   (G short of an entry)
-        sg, ph, te = sign[row], phi[row], tan_e[row]
-        x = sg * (k * np.cos(ph) - te * np.cos(a))
-        y = sg * (k * np.sin(ph) - te * np.sin(a))
+        x = sg * (k * cos_phi - te * np.cos(a))
+        y = sg * (k * sin_phi - te * np.sin(a))
         hs, hw = _half_circle(x, y)
         always = sg == 0
-        c, v = c[row], v[row]
         hs, hw = np.where(always, c, hs), np.where(always, v, hw)
         rel, size = _overlap(c, v, hs, hw)
-        return self._cut(items, item, np.mod(c + rel, TWO_PI), size, dst[row], gain[row], k, a)
+        return self._cut(items, item, mine, np.mod(c + rel, TWO_PI), size, dst[row], gain, k, a)
 
     def _rising_rest(self, items: _Items) -> tuple:
         """At rest while the tilt rises to the top: tips across the exits the ray reaches
         within h tan(top), at tan tau = tan_e / cos(psi - phi)."""
-        c, v, phi, tan_e, dst, gain, _ = self.edges["exit"]
         item, row = self._pairs(items, "exit")
-        beta = np.arccos(np.clip(tan_e[row] / items.top[item], 0.0, 1.0))
-        rel, size = _overlap(c[row], v[row], np.mod(phi[row] - beta, TWO_PI), 2 * beta)
-        return self._cut(items, item, np.mod(c[row] + rel, TWO_PI), size, dst[row], gain[row], tan_e[row], phi[row])
+        floats, dst = self.table["exit"]
+        c, v, phi, tan_e, gain = floats.take(row, axis=1)[:5]
+        mine = items.f.take(item, axis=1)
+        beta = np.arccos(np.clip(tan_e / mine[4], 0.0, 1.0))
+        rel, size = _overlap(c, v, np.mod(phi - beta, TWO_PI), 2 * beta)
+        return self._cut(items, item, mine, np.mod(c + rel, TWO_PI), size, dst[row], gain, tan_e, phi)
 
     def _falling_rest(self, items: _Items) -> tuple:
         """At rest while the tilt falls to 0, on unstable faces: rolls back across the
         entry edge when G gets back to it, at tan tau = tan_e / cos(psi - phi')."""
-        c, v, phi, tan_e, dst, gain, _ = self.edges["entry"]
         item, row = self._pairs(items, "entry")
-        return self._cut(items, item, c[row], v[row], dst[row], gain[row], tan_e[row], phi[row])
+        floats, dst = self.table["entry"]
+        c, v, phi, tan_e, gain = floats.take(row, axis=1)[:5]
+        return self._cut(items, item, items.f.take(item, axis=1), c, v, dst[row], gain, tan_e, phi)
 
     def run(self, first: np.ndarray, tilts: np.ndarray) -> tuple:
         t = self.t
@@ -473,7 +504,7 @@ class _QuasiStatic:
         width = np.minimum(t.hi[first], beta) - lo
         total = width.copy()
         gain = t.unfold[first]
-        items = _Items(np.arange(len(first)), t.dst[first], np.mod(t.normal[first] + lo + gain, TWO_PI), width,
+        items = _Items.of(np.arange(len(first)), t.dst[first], np.mod(t.normal[first] + lo + gain, TWO_PI), width,
                        t.tan_edge[first], np.mod(t.normal[first] + gain, TWO_PI), top, t.src[first][:, None])
         outs = []
 
@@ -517,6 +548,8 @@ class _QuasiStatic:
                     else:  # roundoff on the way down: settle flat
                         emit(items.origin[rows], self.settle[items.face[rows]], items.width[rows])
                     items = items.take(~seen)
+                if not len(items):  # (every item ended on a face it had passed)
+                    break
                 moving = items.k >= 0
                 if moving.all():  # (as below, without copying the items)
                     crossed, rest = self._at_once(items)
@@ -540,9 +573,10 @@ class _QuasiStatic:
                 tops = [x for x in falling if len(x)]
                 if not tops:
                     break
-                items = _Items(*(np.concatenate([getattr(x, f) for x in tops]) if f != "path"
-                                 else np.zeros((sum(len(x) for x in tops), 0), dtype=np.int64) for f in _Items.FIELDS))
-                items.k = np.full(len(items), -1.0)
+                f = np.concatenate([x.f for x in tops], axis=1)
+                f[2] = -1.0
+                items = _Items(f, np.concatenate([x.i for x in tops], axis=1),
+                               np.zeros((f.shape[1], 0), dtype=np.int64))
         if not outs:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0)
         origin, face, weight = (np.concatenate(z) for z in zip(*outs))

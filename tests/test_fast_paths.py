@@ -219,7 +219,7 @@ def test_near_pairs_are_the_meeting_pairs_of_every_pair(seed):
     width = np.concatenate([[0.3, 0.3, 3.0], rng.choice([1e-9, 0.01, 0.5, 3.1], n - 3)])
     face = np.where(np.arange(n) % 2 == 0, rng.choice(caps, n), rng.integers(0, plan.faces.n, n))  # also the sides
     face[:3] = caps[0] + 1 if caps[0] + 1 < plan.faces.n else caps[0] - 1  # a cap's neighbour in id order
-    items = _Items(np.arange(n), face, start, width, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, 0), int))
+    items = _Items.of(np.arange(n), face, start, width, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, 0), int))
     for key in ("now", "exit", "entry"):
         first, count, wide_start, wide_width = qs.sectors[key]
         if not count[caps].max() > 16:
@@ -290,3 +290,31 @@ def test_symmetry_reassignment_matches_a_new_search(shape):
             del geo.assign
             assert np.array_equal(fast, assign(geo.normals @ r.T, geo.rows)[0])
     assert 0 < sum(again) < len(maps) * 4 * geo.n  # both: faces kept, and faces searched again
+
+
+@pytest.mark.parametrize("part", ["round.stl", "fuze.obj", "polytope-1"])
+def test_wobble_row_table_matches_the_rows_gathered(part):
+    """The quasi-static wobble's per-row float table (a pair's fields gathered in one
+    operation, cos and sin of phi computed once per part) holds bit for bit what a round
+    computed from the rows it gathered: the sectors, phi, tan_e, gain, the sign, and
+    cos/sin of the gathered phi, for any rows in any order (repeated, reversed)."""
+    if part.startswith("polytope"):
+        pts = random_polytope(np.random.default_rng(1), 30)
+        plan = analyze_part(pts, com=pts.mean(axis=0) * 0.6 + 0.4 * pts[0])
+    else:
+        plan = analyze_part(MESHES / part)
+    qs = _QuasiStatic(tips(plan.faces, plan.com, plan.transitions.stable), plan.probabilities.drop.settles_on)
+    rng = np.random.default_rng(0)
+    for key, cols in (("now", qs.now), ("exit", qs.edges["exit"]), ("entry", qs.edges["entry"])):
+        floats, dst = qs.table[key]
+        row = rng.integers(0, len(cols[0]), 500) if len(cols[0]) else np.zeros(0, dtype=int)
+        row = np.concatenate([row, row[::-1]])
+        got = floats.take(row, axis=1)
+        assert floats.flags.c_contiguous and got.flags.c_contiguous
+        want = [cols[0][row], cols[1][row], cols[2][row], cols[3][row], cols[5][row]]
+        for g, w in zip(got, want):
+            assert np.array_equal(g, w)
+        assert np.array_equal(dst[row], cols[4][row])
+        if key == "now":
+            assert np.array_equal(got[5], cols[7][row])
+            assert np.array_equal(got[6], np.cos(cols[2][row])) and np.array_equal(got[7], np.sin(cols[2][row]))
