@@ -271,11 +271,16 @@ def _first(m, v: np.ndarray, eps: float, rows: bool, mask=None, cap: int | None 
     """(the first n with metric(v m^n) <= eps, v m^n then), for rows (v a distribution,
     metric its sum over ``mask``, the unsettled states) or columns (m^n v, v = 1, metric
     the maximum): n is None past LIMIT, ``cap`` (with v not returned) past ``cap``."""
+    # The metrics as the bare reductions ``x[mask].sum()``, ``np.sum`` and ``np.max`` run
+    # (the same sums of the same contiguous values): a slow chain checks one per product.
     if rows:
-        metric = (lambda x: x[mask].sum()) if mask is not None else np.sum
+        metric = np.add.reduce
+        if mask is not None:
+            idx = np.flatnonzero(mask)
+            metric = lambda x: np.add.reduce(x.take(idx))
         mul = lambda x, a: x @ a
     else:
-        metric, mul = np.max, lambda x, a: a @ x
+        metric, mul = np.maximum.reduce, lambda x, a: a @ x
     if metric(v) <= eps:
         return 0, v
     step = _stepper(m, rows)

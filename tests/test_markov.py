@@ -159,3 +159,52 @@ def test_a_chain_answers_a_question_again_from_memory_with_the_same_answer():
     assert other.repetitions < a.repetitions
     assert c.worst_repetitions(0.999) == Chain(p, states).worst_repetitions(0.999)
     assert c.worst_repetitions(0.99, cap=3) == 3 < c.worst_repetitions(0.99)
+
+
+def _first_plain(m, v, eps, rows, mask=None, stop=64):
+    """``_first``'s stepping as first written: one product and one metric at a time, the
+    metric ``x[mask].sum()``, ``np.sum`` or ``np.max`` (None: past ``stop``)."""
+    if rows:
+        metric = (lambda x: x[mask].sum()) if mask is not None else np.sum
+        step = (lambda x: x @ m) if isinstance(m, np.ndarray) else (lambda x: m.T @ x)
+    else:
+        metric = np.max
+        step = (lambda x: m @ x)
+    if metric(v) <= eps:
+        return 0, v
+    for n in range(1, stop + 1):
+        v = step(v)
+        if metric(v) <= eps:
+            return n, v
+    return None, None
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("sparse", [False, True])
+def test_first_metrics_match_the_plain_reductions(seed, sparse):
+    """``_first``'s bare reductions (``np.add.reduce`` of the masked states taken by index,
+    ``np.maximum.reduce``) stop at the same wobble with the same distribution, bit for bit,
+    as ``x[mask].sum()``, ``np.sum`` and ``np.max`` did, on random chains of 7 to 1,500
+    states (past 8 states numpy sums pairwise) with a few absorbing states."""
+    from analyzer.markov import _first
+
+    rng = np.random.default_rng(seed)
+    n = [7, 40, 300, 1500, 90, 600][seed]
+    p = rng.random((n, n)) * (rng.random((n, n)) < min(1.0, 8 / n))
+    absorbing = rng.random(n) < 0.2
+    absorbing[0] = True
+    p[absorbing] = 0.0
+    p[absorbing, absorbing] = 1.0
+    p[~absorbing, ~absorbing] += 0.02  # (no empty rows)
+    p /= p.sum(axis=1)[:, None]
+    m = csr_matrix(p) if sparse else p
+    start = rng.random(n)
+    start /= start.sum()
+    q = p[np.ix_(~absorbing, ~absorbing)]  # the transient block
+    q = csr_matrix(q) if sparse else q
+    for mm, rows, mask, v, eps in ((m, True, ~absorbing, start, 1e-3), (q, True, None, start[~absorbing], 1e-3),
+                                   (q, False, None, np.ones(q.shape[0]), 0.2)):
+        got = _first(mm, v, eps, rows=rows, mask=mask, cap=64)
+        want = _first_plain(mm, v, eps, rows=rows, mask=mask)
+        assert want[0] is not None and want[0] > 0  # (the case steps)
+        assert got[0] == want[0] and np.array_equal(got[1], want[1])
