@@ -37,7 +37,7 @@ from .frozen import ReadOnlyArrays
 from .hull import Faces
 from .spectrum import Spectrum, choose_tilt, tilt_candidates, with_tilts
 from .sweep import ROLLS_AWAY, Samples, sample_wobbles, wobble_kernels
-from .wobble import kernel, kernel_from, kernel_of, moves_at, tilted_landing, tips
+from .wobble import kernel_from, kernel_of, moves_at, tilted_landing, tips
 from .wobbles import WobbleGraphs
 
 
@@ -218,14 +218,14 @@ class Wobbling:
 
 
 class DynamicWobbling(Wobbling):
-    """The dynamic model's wobbles (docs/theory.md, "Probabilities of the dynamic model"):
-    the kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble,
-    falls and impacts included), the drop distribution the quasi-static one, the tilts
-    chosen by ``tilts`` as for the quasi-static model, inside the gap of each window that
-    the dynamic spectrum keeps clear of hazards (``spectrum.margin_gaps``).  A part that rolls away stops on a resting face it rolled over, each
-    equally likely (``sweep.wobble_kernels``), or, having rolled over none, lands as if
-    dropped afresh (the drop distribution), as the planner's graphs let it end on any
-    resting face."""
+    """The dynamic model's wobbles (docs/theory.md, "The dynamic model's kernel"): the
+    kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble, falls
+    and impacts included), the drop distribution the quasi-static one, the tilts chosen by
+    ``tilts`` as for the quasi-static model, inside the gap of each window that the dynamic
+    spectrum keeps clear of hazards (``spectrum.margin_gaps``).  A part that rolls away
+    stops on a resting face it rolled over, each equally likely, or, having rolled over
+    none, lands as if dropped afresh (the drop distribution): the planner's graphs let it
+    end on any resting face."""
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):
@@ -413,17 +413,18 @@ def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
     row i is the distribution of the face the part rests on after one wobble from face i:
     the plan's model's wobble (``physical`` and ``paper``: the quasi-static one,
     ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included)."""
-    return _kernel_at(plan, math.radians(tilt_deg))
+    k = _kernel_at(plan, math.radians(tilt_deg))
+    return k if isinstance(k, np.ndarray) else k.toarray()
 
 
 def _kernel_at(plan, tilt: float) -> np.ndarray:
-    """``wobble_kernel`` at ``tilt`` radians, from the plan's own wobbles where they are kept."""
+    """``wobble_kernel`` at ``tilt`` radians (dense, or CSR for a large part), from the
+    plan's own wobbles where they are kept."""
     wobbling = WOBBLINGS.get(plan)
     if wobbling is None:
         wobbling = WOBBLINGS[plan] = _wobbling(plan)
     wobbling._make([tilt])
-    k = wobbling.made[tilt][1]
-    return k if isinstance(k, np.ndarray) else k.toarray()
+    return wobbling.made[tilt][1]
 
 
 def _wobbling(plan) -> Wobbling:
@@ -448,7 +449,13 @@ def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
     else:
         p = np.eye(n)[list(starts)]
     for tilt in tilts:
-        p = p @ np.linalg.matrix_power(_kernel_at(plan, tilt), wobbles)
+        k = _kernel_at(plan, tilt)
+        if isinstance(k, np.ndarray):
+            p = p @ np.linalg.matrix_power(k, wobbles)
+        else:  # a large part's sparse kernel: one product per wobble
+            kt = k.T.tocsr()
+            for _ in range(wobbles):
+                p = np.asarray(kt @ p.T).T
     return float(p[:, list(outcome)].sum(axis=1).mean())
 
 

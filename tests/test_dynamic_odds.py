@@ -215,3 +215,25 @@ def test_dynamic_tilts_settle_fastest_inside_the_gap_clear_of_hazards():
             worst = [markov.Chain(wobble_kernel(plan, math.degrees(t)), stable).worst_repetitions(q, cap=cap)
                      for t in (tilt, middle[k])]
             assert worst[0] is not None and (worst[1] is None or worst[0] <= worst[1])
+
+
+def test_replay_odds_of_a_large_parts_sparse_kernel_are_the_dense_ones(monkeypatch):
+    """Above wobble.DENSE_KERNEL faces the kernels are sparse and ``replay_odds`` takes one
+    product per wobble instead of a matrix power: the same odds."""
+    from analyzer import wobble
+
+    path = "catalogs/demo/misc/pebble.stl"
+    plan = analyze_part(path)
+    (k, tilt), *_ = plan.probabilities.tilts
+    faces = np.flatnonzero(plan.transitions.stable).tolist()
+    dense = replay_odds(plan, [tilt], [faces[0]], 9, faces)
+    monkeypatch.setattr(wobble, "DENSE_KERNEL", 3)
+    sparse_plan = analyze_part(path)
+    assert not isinstance(probability_kernel(sparse_plan, tilt), np.ndarray)
+    assert replay_odds(sparse_plan, [tilt], [faces[0]], 9, faces) == pytest.approx(dense, abs=1e-12)
+
+
+def probability_kernel(plan, tilt):
+    from analyzer.probability import _kernel_at
+
+    return _kernel_at(plan, tilt)
