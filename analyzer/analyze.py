@@ -28,7 +28,7 @@ from .mass import center_of_mass, gyration
 from .meshio import load_mesh
 from .poses import PoseDeclaration, Poses, part_poses
 from .probability import WOBBLINGS, DynamicWobbling, PartProbabilities, Wobbling
-from .spectrum import Spectrum, angle_spectrum, margin_gaps, margin_tilts
+from .spectrum import Spectrum, angle_spectrum, margin_tilts
 from .strategy import Planner, Strategy
 from .sweep import sample_wobbles, wobble_table
 from .symmetry import DEFAULT_TOL as SYMMETRY_TOL
@@ -316,8 +316,8 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     # -- how often and how long (probability.py): each used action's tilt, chosen inside the
     # robust window to settle the part fastest (before the margins, which are those of these
     # tilts), then the drop distribution and every strategy's odds, the margins' robust
-    # alternatives too.  The dynamic model's kernel follows its falls, and its tilts are
-    # chosen inside the gap its spectrum keeps clear of momentum hazards.
+    # alternatives too.  The dynamic model's kernel follows its falls; its tilts are its
+    # spectrum's, chosen against momentum.
     wobbling = None
     try:
         # Planned again with the same centre of mass (another feeder): the same drop
@@ -331,7 +331,8 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
                 rigid = rigid_part(faces, c, J, params.restitution, params.stable_tol)
                 samples = sample_wobbles(rigid, np.flatnonzero(trans.stable))
             wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
-        spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
+        if graphs is None:
+            spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
     except GeometryError as exc:
         wobbling = None
         warnings.append(f"no drop or wobble probabilities: {exc}")
@@ -368,13 +369,11 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
 
 def _dynamic_spectrum(graphs: WobbleGraphs, angle: np.ndarray, max_tilt: float) -> Spectrum:
     """The dynamic model's actions as a ``Spectrum``: its windows, tilts with the largest
-    margin against the reachable window's ends and the hazards inside (the probabilities
-    then choose inside that gap: ``tilt_lo``/``tilt_hi``), and per (physical) transition
-    the action whose window holds its angle (0 for -inf)."""
+    margin against the reachable window's ends and the hazards inside, and per (physical)
+    transition the action whose window holds its angle (0 for -inf)."""
     level_of = np.zeros(len(angle), dtype=np.int64)
     finite = np.isfinite(angle)
     level_of[finite] = np.searchsorted(graphs.levels, angle[finite], side="right")
     tilt = margin_tilts(graphs.window_lo, graphs.window_hi, graphs.hazards, max_tilt)
-    gap_lo, gap_hi = margin_gaps(graphs.window_lo, graphs.window_hi, graphs.hazards, max_tilt)
     return Spectrum(levels=graphs.levels, level_of=level_of, window_lo=graphs.window_lo,
-                    window_hi=graphs.window_hi, tilt=tilt, tilt_lo=gap_lo, tilt_hi=gap_hi)
+                    window_hi=graphs.window_hi, tilt=tilt, tilt_lo=graphs.window_lo, tilt_hi=graphs.window_hi)

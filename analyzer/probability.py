@@ -220,12 +220,11 @@ class Wobbling:
 class DynamicWobbling(Wobbling):
     """The dynamic model's wobbles (docs/theory.md, "The dynamic model's kernel"): the
     kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble, falls
-    and impacts included), the drop distribution the quasi-static one, the tilts chosen by
-    ``tilts`` as for the quasi-static model, inside the gap of each window that the dynamic
-    spectrum keeps clear of hazards (``spectrum.margin_gaps``).  A part that rolls away
-    stops on a resting face it rolled over, each equally likely, or, having rolled over
-    none, lands as if dropped afresh (the drop distribution): the planner's graphs let it
-    end on any resting face."""
+    and impacts included), the drop distribution the quasi-static one, the tilts the
+    dynamic spectrum's (the largest margin against its windows' ends and hazards: not
+    chosen here).  A part that rolls away stops on a resting face it rolled over, each
+    equally likely, or, having rolled over none, lands as if dropped afresh (the drop
+    distribution): the planner's graphs let it end on any resting face."""
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):
@@ -252,8 +251,7 @@ class DynamicWobbling(Wobbling):
             self.made[tilt] = ((faces, share[faces]), kern, markov.Chain(kern, self.stable))
 
     def probabilities(self, spectrum: Spectrum, hierarchy, strategies, initial) -> PartProbabilities:
-        # The tilts ``tilts`` chose, and those of any other strategies' actions.
-        self.chosen.update({k: float(spectrum.tilt[k]) for s in strategies for k in s.actions})
+        self.chosen = {k: float(spectrum.tilt[k]) for s in strategies for k in s.actions}
         out = super().probabilities(spectrum, hierarchy, strategies, initial)
         notes = []
         for k, tilt in sorted(self.chosen.items()):

@@ -167,28 +167,20 @@ def with_tilts(spectrum: Spectrum, tilts: dict) -> Spectrum:
     return replace(spectrum, tilt=tilt)
 
 
-def margin_gaps(window_lo: np.ndarray, window_hi: np.ndarray, hazards, max_tilt: float = HALF_PI) -> tuple:
-    """Per window, (lo, hi): the widest gap between the ends of its part below ``max_tilt``
-    (all of it if it starts above) and the hazard tilts inside (the lowest such gap on
-    ties): the interval the tilt rule works in for the dynamic model.  ``hazards``: per
-    window, a sequence of tilts (radians)."""
-    lo = np.array(window_lo, dtype=float)
+def margin_tilts(window_lo: np.ndarray, window_hi: np.ndarray, hazards, max_tilt: float = HALF_PI) -> np.ndarray:
+    """Per window, the tilt farthest from both ends of its part below ``max_tilt`` (all of
+    it if it starts above: ``tilt_inside``) and from the hazard tilts inside: the middle of
+    the widest gap between them (the lowest such gap on ties).  A_0 (the table flat) gets
+    0.  ``hazards``: per window, a sequence of tilts (radians)."""
+    lo = np.asarray(window_lo, dtype=float)
     hi = np.where(lo < max_tilt, np.minimum(np.asarray(window_hi, dtype=float), max_tilt), window_hi)
+    tilt = tilt_inside(lo, hi, max_tilt)
     for k, inside in enumerate(hazards):
         cuts = sorted({float(x) for x in inside if lo[k] < x < hi[k]})
         if cuts:
             points = [float(lo[k])] + cuts + [float(hi[k])]
             widest = max(range(len(points) - 1), key=lambda i: (points[i + 1] - points[i], -i))
-            lo[k], hi[k] = points[widest], points[widest + 1]
-    return lo, hi
-
-
-def margin_tilts(window_lo: np.ndarray, window_hi: np.ndarray, hazards, max_tilt: float = HALF_PI) -> np.ndarray:
-    """Per window, the tilt farthest from both ends of its part below ``max_tilt`` (all of
-    it if it starts above: ``tilt_inside``) and from the hazard tilts inside: the middle of
-    its ``margin_gaps`` gap.  A_0 (the table flat) gets 0."""
-    lo, hi = margin_gaps(window_lo, window_hi, hazards, max_tilt)
-    tilt = tilt_inside(lo, hi, max_tilt)
+            tilt[k] = (points[widest] + points[widest + 1]) / 2
     if len(tilt):
         tilt[0] = 0.0
     return tilt

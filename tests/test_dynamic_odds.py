@@ -195,28 +195,6 @@ def test_replay_odds_are_the_kernels_powers():
     assert replay_odds(plan, tilts, target, 7) == pytest.approx(p[list(target)].sum(), abs=1e-12)
 
 
-def test_dynamic_tilts_settle_fastest_inside_the_gap_clear_of_hazards():
-    """The dynamic model's tilt of a used action lies in the widest gap between its window's
-    ends and hazards, the tilt accuracy away from both, and settles the slowest start in no
-    more wobbles than the gap's middle (the tilt before the probabilities chose)."""
-    from analyzer import markov
-    from analyzer.spectrum import margin_gaps, margin_tilts
-
-    for path in ("catalogs/demo/misc/tetrahedron.stl", "catalogs/demo/brackets/l_bracket.stl"):
-        plan = analyze_part(path, params=DYNAMIC)
-        g, feeder = plan.wobbles, plan.feeder
-        lo, hi = margin_gaps(g.window_lo, g.window_hi, g.hazards, feeder.max_tilt)
-        middle = margin_tilts(g.window_lo, g.window_hi, g.hazards, feeder.max_tilt)
-        accuracy = math.radians(feeder.tilt_accuracy_deg)
-        stable = np.asarray(plan.transitions.stable)
-        q, cap = feeder.settle_probability, feeder.max_repetitions + 1
-        for k, tilt in plan.probabilities.tilts:
-            assert lo[k] + accuracy - 1e-12 <= tilt <= hi[k] - accuracy + 1e-12
-            worst = [markov.Chain(wobble_kernel(plan, math.degrees(t)), stable).worst_repetitions(q, cap=cap)
-                     for t in (tilt, middle[k])]
-            assert worst[0] is not None and (worst[1] is None or worst[0] <= worst[1])
-
-
 def test_replay_odds_of_a_large_parts_sparse_kernel_are_the_dense_ones(monkeypatch):
     """Above wobble.DENSE_KERNEL faces the kernels are sparse and ``replay_odds`` takes one
     product per wobble instead of a matrix power: the same odds."""
