@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .digraph import unique_keys
 from .hull import Faces
 
 HALF_PI = np.pi / 2
@@ -462,8 +463,9 @@ def face_pairs(pairs: list) -> tuple:
     if not pairs:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     ids, faces = (np.concatenate(x).astype(np.int64) for x in zip(*pairs))
-    key = np.unique(np.stack([ids, faces], axis=1), axis=0)
-    return key[:, 0], key[:, 1]
+    base = int(faces.max(initial=0)) + 1
+    key = unique_keys(ids * base + faces)  # one int64 sort, not a sort of rows
+    return key // base, key % base
 
 
 def descend(part: RigidPart, face, D, phi, loops: list | None = None):

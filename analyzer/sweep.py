@@ -129,14 +129,18 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
                    away_row=away_row[by_row], away_face=away_face[by_row])
 
 
-def _concat(a: Samples, b: Samples) -> Samples:
-    shift, rows = len(a.face), len(a.stage_of)
-    return Samples(face=np.concatenate([a.face, b.face]), psi=np.concatenate([a.psi, b.psi]),
-                   sig=np.concatenate([a.sig, b.sig]), stage_of=np.concatenate([a.stage_of, b.stage_of + shift]),
-                   stage_phi=np.concatenate([a.stage_phi, b.stage_phi]),
-                   stage_final=np.concatenate([a.stage_final, b.stage_final]),
-                   away_row=np.concatenate([a.away_row, b.away_row + rows]),
-                   away_face=np.concatenate([a.away_face, b.away_face]))
+def _concat(batches: list) -> Samples:
+    """The samples of several batches as one, in order (stage rows renumbered)."""
+    if len(batches) == 1:
+        return batches[0]
+    shift = np.cumsum([0] + [len(x.face) for x in batches[:-1]])
+    rows = np.cumsum([0] + [len(x.stage_of) for x in batches[:-1]])
+    cat = lambda name: np.concatenate([getattr(x, name) for x in batches])  # noqa: E731
+    return Samples(face=cat("face"), psi=cat("psi"), sig=cat("sig"),
+                   stage_of=np.concatenate([x.stage_of + d for x, d in zip(batches, shift)]),
+                   stage_phi=cat("stage_phi"), stage_final=cat("stage_final"),
+                   away_row=np.concatenate([x.away_row + d for x, d in zip(batches, rows)]),
+                   away_face=cat("away_face"))
 
 
 def sample_wobbles(part: RigidPart, resting) -> Samples:
@@ -245,19 +249,33 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
 def _refine(part: RigidPart, samples: Samples, bases: dict, labels, tol: float, per_round: int) -> Samples:
     """More samples until neighbouring directions of one face whose ``labels`` (a function
     of the samples giving (rows, samples) values) differ in any row are at most ``tol``
-    apart: ``per_round`` evenly spaced new directions between each such pair a round."""
-    while True:
-        order = np.lexsort((samples.psi, samples.face))
-        f, psi, lab = samples.face[order], samples.psi[order], labels(samples)[:, order]
-        nxt = _next_in_face(f)
-        gap = np.mod(psi[nxt] - psi, 2 * np.pi)
-        split = np.any(lab != lab[:, nxt], axis=0) & (gap > tol)
-        if not split.any():
-            return samples
-        frac = np.arange(1, per_round + 1) / (per_round + 1)
-        mid = (psi[split][:, None] + gap[split][:, None] * frac).ravel()
-        more = simulate(part, np.repeat(f[split], per_round), np.mod(mid + np.pi, 2 * np.pi) - np.pi, bases)
-        samples = _concat(samples, more)
+    apart: ``per_round`` evenly spaced new directions between each such pair a round.
+    Only the open pairs are carried from round to round (the others never open again);
+    the new directions are those a re-sort of every sample would give, in the same order."""
+    order = np.lexsort((samples.psi, samples.face))
+    f, psi, lab = samples.face[order], samples.psi[order], labels(samples)[:, order]
+    nxt = _next_in_face(f)
+    open_ = np.any(lab != lab[:, nxt], axis=0) & (np.mod(psi[nxt] - psi, 2 * np.pi) > tol)
+    # Each open pair: its face, both ends' directions (as stored) and labels.
+    face, lo, hi = f[open_], psi[open_], psi[nxt][open_]
+    left, right = lab[:, open_], lab[:, nxt[open_]]
+    frac = np.arange(1, per_round + 1) / (per_round + 1)
+    batches = [samples]
+    while len(face):
+        gap = np.mod(hi - lo, 2 * np.pi)
+        mid = np.mod((lo[:, None] + gap[:, None] * frac) + np.pi, 2 * np.pi) - np.pi
+        more = simulate(part, np.repeat(face, per_round), mid.ravel(), bases)
+        batches.append(more)
+        new = labels(more).reshape(len(left), len(face), per_round)
+        ends = np.concatenate([lo[:, None], mid, hi[:, None]], axis=1)
+        labs = np.concatenate([left[:, :, None], new, right[:, :, None]], axis=2)
+        a, b, la, lb = ends[:, :-1], ends[:, 1:], labs[:, :, :-1], labs[:, :, 1:]
+        keep = np.any(la != lb, axis=0) & (np.mod(b - a, 2 * np.pi) > tol)
+        face = np.repeat(face[:, None], per_round + 1, axis=1)[keep]
+        lo, hi, left, right = a[keep], b[keep], la[:, keep], lb[:, keep]
+        by = np.lexsort((lo, face))  # the order a sort of every sample gives them
+        face, lo, hi, left, right = face[by], lo[by], hi[by], left[:, by], right[:, by]
+    return _concat(batches)
 
 
 def _next_in_face(f: np.ndarray) -> np.ndarray:

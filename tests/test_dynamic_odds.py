@@ -143,10 +143,10 @@ def test_a_part_that_rolls_away_stops_on_a_face_it_rolled_over():
     wobbles that roll it away stops on each of the six sides equally, never on an end;
     the coin's rolling share stops on its rim, and the plan's warnings say so."""
     mesh = prism(6, 1.0, 0.8)
-    faces, part, _ = rigid(mesh)
+    faces, part, com = rigid(mesh)
     side = int(np.flatnonzero(np.abs(faces.normals[:, 2]) < 1e-9)[0])
     sides = set(np.flatnonzero(np.abs(faces.normals[:, 2]) < 1e-9).tolist())
-    resting = np.flatnonzero(transition_angles(faces, part.foot[0] - part.height[0] * faces.normals[0]).stable)
+    resting = np.flatnonzero(transition_angles(faces, com).stable)
     p, rolled = kernel_rows(part, resting, math.radians(47.57))
     shares = {b: r for (a, b), r in rolled.items() if a == side and r > 0}
     assert set(shares) == sides and max(shares.values()) - min(shares.values()) < 1e-12
@@ -215,3 +215,47 @@ def probability_kernel(plan, tilt):
     from analyzer.probability import _kernel_at
 
     return _kernel_at(plan, tilt)
+
+
+def test_refinement_carries_only_the_open_pairs_and_finds_what_a_full_re_sort_finds():
+    """``sweep._refine`` keeps only the pairs of directions still open from round to round;
+    the reference below re-sorts every sample each round (the sweep as first written): the
+    same samples, bit for bit, in the same order, for signatures and for outcomes."""
+    from analyzer import sweep
+
+    def full_re_sort(part, samples, bases, labels, tol, per_round):
+        while True:
+            order = np.lexsort((samples.psi, samples.face))
+            f, psi, lab = samples.face[order], samples.psi[order], labels(samples)[:, order]
+            nxt = sweep._next_in_face(f)
+            gap = np.mod(psi[nxt] - psi, 2 * np.pi)
+            split = np.any(lab != lab[:, nxt], axis=0) & (gap > tol)
+            if not split.any():
+                return samples
+            frac = np.arange(1, per_round + 1) / (per_round + 1)
+            mid = (psi[split][:, None] + gap[split][:, None] * frac).ravel()
+            more = sweep.simulate(part, np.repeat(f[split], per_round), np.mod(mid + np.pi, 2 * np.pi) - np.pi, bases)
+            samples = sweep._concat([samples, more])
+
+    for seed in (2, 7):
+        faces, part, com = rigid(convex_hull_of(random_polytope(np.random.default_rng(seed), 14)))
+        resting = np.flatnonzero(transition_angles(faces, com).stable)
+        bases, psis = {}, []
+        for f in resting.tolist():
+            bases[f], psi = directions(part, f)
+            psis.append((np.full(len(psi), f), psi))
+        start = sweep.simulate(part, np.concatenate([a for a, _ in psis]), np.concatenate([b for _, b in psis]), bases)
+        cases = [(lambda s: s.sig[None], sweep.PSI_TOL, sweep.REFINE),
+                 (lambda s: sweep.outcomes_at(s, [0.5, 0.8]), sweep.KERNEL_PSI_TOL, sweep.KERNEL_REFINE)]
+        for labels, tol, per_round in cases:
+            got = sweep._refine(part, start, bases, labels, tol, per_round)
+            want = full_re_sort(part, start, bases, labels, tol, per_round)
+            assert len(got.face) > len(start.face)
+            for name in got.__dataclass_fields__:
+                assert np.array_equal(getattr(got, name), getattr(want, name)), name
+
+
+def convex_hull_of(points):
+    import trimesh
+
+    return trimesh.Trimesh(points).convex_hull
