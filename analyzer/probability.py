@@ -411,13 +411,13 @@ def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
     row i is the distribution of the face the part rests on after one wobble from face i:
     the plan's model's wobble (``physical`` and ``paper``: the quasi-static one,
     ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included)."""
-    k = _kernel_at(plan, math.radians(tilt_deg))
+    k = kernel_at(plan, math.radians(tilt_deg))
     return k if isinstance(k, np.ndarray) else k.toarray()
 
 
-def _kernel_at(plan, tilt: float) -> np.ndarray:
-    """``wobble_kernel`` at ``tilt`` radians (dense, or CSR for a large part), from the
-    plan's own wobbles where they are kept."""
+def kernel_at(plan, tilt: float):
+    """``wobble_kernel`` at ``tilt`` radians as the plan keeps it (dense, or CSR for a large
+    part), from the plan's own wobbles where they are kept."""
     wobbling = WOBBLINGS.get(plan)
     if wobbling is None:
         wobbling = WOBBLINGS[plan] = _wobbling(plan)
@@ -447,7 +447,7 @@ def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
     else:
         p = np.eye(n)[list(starts)]
     for tilt in tilts:
-        k = _kernel_at(plan, tilt)
+        k = kernel_at(plan, tilt)
         if isinstance(k, np.ndarray):
             p = p @ np.linalg.matrix_power(k, wobbles)
         else:  # a large part's sparse kernel: one product per wobble

@@ -212,9 +212,9 @@ def test_replay_odds_of_a_large_parts_sparse_kernel_are_the_dense_ones(monkeypat
 
 
 def probability_kernel(plan, tilt):
-    from analyzer.probability import _kernel_at
+    from analyzer.probability import kernel_at
 
-    return _kernel_at(plan, tilt)
+    return kernel_at(plan, tilt)
 
 
 def test_refinement_carries_only_the_open_pairs_and_finds_what_a_full_re_sort_finds():

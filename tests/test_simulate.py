@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from analyzer import analyze_part
+from analyzer import analyze_part, wobble_kernel
 from analyzer.cli import main
 from analyzer.probability import replay_odds
 from analyzer.shapes import convex_mesh, random_polytope
@@ -128,7 +128,7 @@ def test_results_counts():
     assert d["wobbles"] == 4 and d["wobbles_outside_model"] == 1
     assert d["outside_model"] == [{"step": 0, "from": 2, "to": 3, "count": 1}]
     assert d["tilts_deg"] == [round(math.degrees(0.5), 9)]
-    assert d["model_success_rate"] is None  # (a result made without a plan's odds)
+    assert d["model_success_rate"] is None and d["outside_kernel"] is None  # (made without a plan's odds)
 
 
 # -- MuJoCo (the test extra installs it) ---------------------------------------------------
@@ -161,8 +161,14 @@ def test_tetrahedron_replay_ends_as_planned():
     assert all(s.success == (s.settled_in[0] > 0) for s in others)
     assert d["success"] >= 3
     # Beside it, what the plan's own kernel expects of the same starts and wobbles.
-    assert d["model_success_rate"] == pytest.approx(
-        replay_odds(r_plan(), r.tilts, (0,), 15, [0, 1, 2, 3]), abs=1e-6)
+    plan = r_plan()
+    assert d["model_success_rate"] == pytest.approx(replay_odds(plan, r.tilts, (0,), 15, [0, 1, 2, 3]), abs=1e-6)
+    # And the moves the kernel at the tilt gives no probability: exactly those listed.
+    kern = wobble_kernel(plan, math.degrees(r.tilts[0]))
+    moves = {(w.before, w.after) for w in r.all_wobbles() if w.at_rest and w.before is not None}
+    zero = {(e["from"], e["to"]) for e in d["outside_kernel"]}
+    assert zero == {(a, b) for a, b in moves if kern[a, b] == 0}
+    assert d["wobbles_outside_kernel"] == sum(e["count"] for e in d["outside_kernel"])
 
 
 def test_random_drops_start_on_resting_faces():

@@ -97,10 +97,10 @@ def main(argv=None) -> int:
     make = engine_factory(args.engine)
     docs, notes = [], []
     head = " | ".join(f"ended as planned ({k}; the model expects)" for k in counts)
-    outside_head = " | ".join(f"outside the model ({k})" for k in counts)
+    outside_head = " | ".join(f"outside the model ({k}) | outside the kernel at the tilt ({k})" for k in counts)
     print(f"model {args.model}, engine {args.engine}, seed {args.seed}\n")
     print(f"| part | strategy (tilts) | {head} | {outside_head} | still moving | unhealthy | s |")
-    print("|---|---|" + "---|" * (2 * len(counts) + 3))
+    print("|---|---|" + "---|" * (3 * len(counts) + 3))
     for name, mesh, com in parts():
         if args.only and args.only not in name:
             continue
@@ -108,7 +108,7 @@ def main(argv=None) -> int:
         plan = analyze_part(mesh, com=com, params=PlanParams(model=args.model))
         schedule = recommended_schedule(plan)
         if schedule is None:
-            print(f"| {name} | no strategy |" + " |" * (2 * len(counts) + 3))
+            print(f"| {name} | no strategy |" + " |" * (3 * len(counts) + 3))
             continue
         body = rigid_part(plan, mesh, SETTINGS.size)
         table = make(body, SETTINGS)
@@ -122,6 +122,8 @@ def main(argv=None) -> int:
         for r in results:
             n_out, n = sum(r.outside().values()), len(r.all_wobbles())
             outside.append(f"{n_out} of {n} ({100 * n_out / n:.1f} %)")
+            off = r.to_dict()["wobbles_outside_kernel"]
+            outside.append("—" if off is None else f"{off} ({100 * off / n:.1f} %)")
         moving = "/".join(str(sum(not w.at_rest for w in r.all_wobbles())) for r in results)
         unhealthy = "/".join(str(r.n_unhealthy()) for r in results)
         print(f"| {name} | {tilts} | {ended} | {' | '.join(outside)} | {moving} | {unhealthy} | "

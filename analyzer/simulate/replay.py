@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from typing import Protocol
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..errors import GeometryError
-from ..probability import replay_odds
+from ..probability import kernel_at, replay_odds
 from .orientation import face_tolerances, resting_face, resting_rotation
 from .results import ReplayResult, StartResult, WobbleRecord
 from .schedule import Schedule
@@ -90,9 +91,20 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
     try:  # the plan's own odds of these starts (random drops: its start distribution)
         expected = replay_odds(schedule.plan, tilts, schedule.outcome, wobbles,
                                None if drops is not None else [s.start for s in results])
+        off_kernel = _outside_kernel(schedule.plan, tilts, results)
     except (GeometryError, ValueError):
-        expected = None
+        expected = off_kernel = None
     return ReplayResult(part=part_name, model=schedule.plan.params.model, engine=engine_name,
                         actions=tuple(s.action for s in schedule.steps), tilts=tilts,
                         outcome=schedule.outcome, wobbles_per_step=wobbles, seed=seed, starts=tuple(results),
-                        complete=complete, model_success_rate=expected if results else None)
+                        complete=complete, model_success_rate=expected if results else None,
+                        outside_kernel=off_kernel)
+
+
+def _outside_kernel(plan, tilts, results) -> tuple:
+    """((step, from, to, count), ...) of the wobbles that came to rest on a face the plan's
+    kernel at the step's tilt gives no probability from the face before."""
+    kernels = [kernel_at(plan, t) for t in tilts]
+    moves = Counter((w.step, w.before, w.after) for s in results for w in s.wobbles
+                    if w.at_rest and w.before is not None and w.after is not None)
+    return tuple((i, a, b, c) for (i, a, b), c in sorted(moves.items()) if not kernels[i][a, b] > 0)

@@ -58,7 +58,10 @@ class ReplayResult:
     replay's parameters and every start's result.  ``complete`` is False when the time
     limit stopped the replay before every start ran.  ``model_success_rate``: what the
     plan's own wobble kernels expect of the same starts (``probability.replay_odds``;
-    None without probabilities)."""
+    None without probabilities).  ``outside_kernel``: ((step, from, to, count), ...) of
+    the wobbles that came to rest on a face the kernel at the step's tilt gives no
+    probability (stricter than ``outside``, which checks the action's transitions over its
+    whole window); None without a kernel."""
 
     part: str
     model: str
@@ -71,6 +74,7 @@ class ReplayResult:
     starts: tuple
     complete: bool = True
     model_success_rate: float | None = None
+    outside_kernel: tuple | None = None
 
     @property
     def n_success(self) -> int:
@@ -121,6 +125,9 @@ class ReplayResult:
             "wobbles_unhealthy": self.n_unhealthy(),
             "outside_model": [{"step": s, "from": a, "to": b, "count": c}
                               for (s, a, b), c in sorted(outside.items(), key=lambda kv: (kv[0][0], str(kv[0][1:])))],
+            "wobbles_outside_kernel": None if self.outside_kernel is None else sum(c for *_, c in self.outside_kernel),
+            "outside_kernel": None if self.outside_kernel is None else
+            [{"step": s, "from": a, "to": b, "count": c} for s, a, b, c in self.outside_kernel],
             "per_start": [
                 {"start": s.start, "placed": s.placed, "step_faces": list(s.step_faces),
                  "step_ok": list(s.step_ok), "settled_in": list(s.settled_in), "success": s.success,

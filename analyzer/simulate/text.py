@@ -37,6 +37,11 @@ def replay_text(r: ReplayResult, engine_version: str = "") -> str:
     lines.append(f"  wobbles outside the plan's model: {total} of {len(wob)}{share}")
     for (step, a, b), c in sorted(outside.items(), key=lambda kv: -kv[1])[:8]:
         lines.append(f"    step {step + 1}: {_face(a)} -> {_face(b)} x{c}")
+    if r.outside_kernel is not None:
+        off = sum(c for *_, c in r.outside_kernel)
+        lines.append(f"  wobbles to a face the kernel gives no probability at the step's tilt: {off} of {len(wob)}")
+        for step, a, b, c in sorted(r.outside_kernel, key=lambda x: -x[3])[:8]:
+            lines.append(f"    step {step + 1}: {a} -> {b} x{c}")
     not_rest = sum(not w.at_rest for w in wob)
     lines.append(f"  wobbles after which the part was still moving: {not_rest}; "
                  f"simulator health: {r.n_unhealthy()} wobbles gained energy or reset")
