@@ -11,11 +11,14 @@ feeder's ``settle_probability``; at least one, a step being there for the faces 
 theta_k is chosen by ``spectrum.choose_tilt`` (the one rule), with the cost "faces the step
 should move the part off where the chain can get stuck at that tilt, then the wobbles the
 slowest start face needs to settle (counted up to one past the feeder's ``max_repetitions``),
-then its expected wobbles", so one tilt per action serves every strategy.  A strategy's yield is the probability that the part ends
-on its faces; its cycle time is its total repetitions times the feeder's ``wobble_s``.
+then its expected wobbles", so one tilt per action serves every strategy.  A strategy's
+yield is the probability that the part ends on its faces; its cycle time is its total
+repetitions times the feeder's ``wobble_s``.
 
-Also checked here: the kernel's moves against the planner's graphs (``KernelCheck``).
-Probabilities are (n,) arrays over face ids; radians inside, degrees in the JSON fields.
+The dynamic model's kernel (``DynamicWobbling``, ``sweep.wobble_kernels``) follows the
+part's falls; everything downstream is shared.  Also checked here: the kernel's moves
+against the planner's graphs (``KernelCheck``).  Probabilities are (n,) arrays over face
+ids; radians inside; the document's fields (degrees) are ``probability_fields``'.
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from .angles import Transitions
 from .classes import ClassHierarchy
 from .cover import from_bits, to_bits
 from .digraph import strong_components, unique_keys
-from .drop import DROP_MODEL, Drop, drop
+from .drop import Drop, drop
 from .dynamics import RigidPart, rigid_part
 from .feeder import Feeder
 from .frozen import ReadOnlyArrays
@@ -455,95 +458,3 @@ def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
             for _ in range(wobbles):
                 p = np.asarray(kt @ p.T).T
     return float(p[:, list(outcome)].sum(axis=1).mean())
-
-
-# ----------------------------------------------------------------------------- JSON fields
-def _p(x: float) -> float:
-    return round(float(x), 9) + 0.0
-
-
-def face_columns(probs: PartProbabilities | None, n: int) -> dict:
-    """``face_fields`` as columns, for the document's ``face_table``."""
-    if probs is None:
-        return {"drop_probability": None, "solid_angle_probability": None, "settles_on": None}
-    d = probs.drop
-    return {"drop_probability": [_p(x) for x in d.probability.tolist()],
-            "solid_angle_probability": [_p(x) for x in d.solid_angle.tolist()],
-            "settles_on": d.settles_on.tolist()}
-
-
-def pose_drop(probs: PartProbabilities | None, faces) -> float | None:
-    """A pose's drop probability: the sum over its faces."""
-    return None if probs is None else _p(probs.drop.probability[list(faces)].sum())
-
-
-def face_fields(probs: PartProbabilities | None, i: int) -> dict:
-    """A face's fields in the document: its drop probability (quasi-static, exact), trimesh's
-    solid-angle figure, and the face the part rolls to from it with the table flat."""
-    if probs is None:
-        return {"drop_probability": None, "solid_angle_probability": None, "settles_on": None}
-    d = probs.drop
-    return {"drop_probability": _p(d.probability[i]), "solid_angle_probability": _p(d.solid_angle[i]),
-            "settles_on": int(d.settles_on[i])}
-
-
-def document_fields(probs: PartProbabilities | None) -> dict:
-    """The part-level fields: the drop and wobble models' names, the distribution parts arrive with
-    (the drop distribution, or conditioned on the initial faces) and the kernel check."""
-    if probs is None:
-        return {"drop_model": None, "wobble_model": None, "start_distribution": None, "kernel_check": None}
-    c = probs.check
-    return {"drop_model": DROP_MODEL, "wobble_model": probs.wobble_model, "start_distribution": _distribution(probs.start),
-            "kernel_check": {"outside_graph": [list(x) for x in c.outside_graph],
-                             "differs": [[k, f, list(g), list(p)] for k, f, g, p in c.differs]}}
-
-
-
-def disagreements(doc: dict, entry: dict) -> list:
-    """Where the wobble physics and a strategy entry's plan part ways (the document's
-    ``kernel_check.differs`` at the entry's actions): per step, per (plan, physics) pair,
-    {"step", "tilt_deg", "faces": the faces a part may be on before the step that go
-    differently, "share": the parts on them then (probability), "plan": the faces the
-    planner's graph leaves a part on from there, "physics": those the kernel's chain does}.
-    Empty without probabilities, or where they agree: this is what a yield below one on a
-    strategy that forces its faces comes from."""
-    check, steps = doc.get("kernel_check"), entry.get("steps")
-    if not check or not steps:
-        return []
-    differs = {}
-    for k, f, plan, physics in check["differs"]:
-        differs.setdefault(k, []).append((f, tuple(plan), tuple(physics)))
-    before = dict(doc["start_distribution"])
-    out = []
-    for number, (k, step) in enumerate(zip(entry["strategy"], steps), start=1):
-        groups: dict = {}
-        for f, plan, physics in differs.get(k, ()):
-            if before.get(f, 0.0) > 0:
-                groups.setdefault((plan, physics), []).append(f)
-        for (plan, physics), faces in sorted(groups.items(), key=lambda g: -sum(before[f] for f in g[1])):
-            out.append({"step": number, "tilt_deg": step["tilt_deg"], "faces": faces,
-                        "share": sum(before[f] for f in faces), "plan": list(plan), "physics": list(physics)})
-        before = dict(step["distribution"])
-    return out
-
-def strategy_fields(probs: PartProbabilities | None, actions, faces, feeder: Feeder) -> dict:
-    """A strategy's fields: per step {tilt_deg, repetitions, expected_wobbles,
-    distribution [[face, p], ...]}, the yield on ``faces``, the total repetitions and
-    expected wobbles, and the cycle time in seconds per part."""
-    if probs is None:
-        return {"steps": None, "yield": None, "repetitions": None, "expected_wobbles": None, "cycle_s": None}
-    o = probs.odds(actions)
-    reps = o.repetitions
-    return {
-        "steps": [{"tilt_deg": round(math.degrees(s.tilt), 9) + 0.0, "repetitions": s.repetitions,
-                   "expected_wobbles": round(s.expected_wobbles, 6) + 0.0, "distribution": _distribution(s.distribution)}
-                  for s in o.steps],
-        "yield": _p(o.yield_on(faces)),
-        "repetitions": reps,
-        "expected_wobbles": round(o.expected_wobbles, 6) + 0.0,
-        "cycle_s": None if reps is None else round(reps * feeder.wobble_s, 6) + 0.0,
-    }
-
-
-def _distribution(p: np.ndarray) -> list:
-    return [[f, _p(p[f])] for f in np.flatnonzero(np.round(p, 9) > 0).tolist()]

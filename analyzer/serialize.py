@@ -24,7 +24,7 @@ from .advice import advice
 from .analyze import PartPlan
 from .flags import part_flags, part_notices
 from .margins import Event, StrategyMargin
-from .probability import document_fields, face_fields, face_columns, pose_drop, strategy_fields
+from .probability_fields import document_fields, face_fields, face_columns, pose_drop, strategy_fields
 from .recommend import recommended
 from .strategy import Strategy
 from .symmetry import rotation_axes

@@ -16,7 +16,7 @@ import math
 from .advice import advice_lines
 from .analyze import PartPlan
 from .margins import percent
-from .probability import disagreements
+from .probability_fields import disagreements
 from .serialize import face_records
 
 
@@ -165,7 +165,7 @@ def _where(doc: dict, faces, poses) -> str:
 
 
 def disagreement_lines(doc: dict, entry: dict) -> list:
-    """Where a wobble's physics does not do what the plan counts on (``probability.disagreements``),
+    """Where a wobble's physics does not do what the plan counts on (``probability_fields.disagreements``),
     a line per step and group of faces."""
     return [f"at step {d['step']} ({d['tilt_deg']:.2f}°) the wobble physics takes a part from {faces_text(d['faces'])} "
             f"({_percent(d['share'])} of parts then) to {faces_text(d['physics'])}, not to {faces_text(d['plan'])} as the "

@@ -163,7 +163,7 @@ def test_where_the_wobble_physics_and_the_plan_part_ways_the_page_and_plan_say_s
     the share of the parts on them (the start distribution's, summed here) and both ends."""
     from pathlib import Path
 
-    from analyzer.probability import disagreements
+    from analyzer.probability_fields import disagreements
     from analyzer.text import answer
     path = Path(__file__).parent / "meshes" / "plate_holes.STL"
     doc = {**plan_to_dict(analyze_part(path), part="plate_holes"), "status": "ok"}

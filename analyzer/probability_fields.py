@@ -1,0 +1,104 @@
+"""The probabilities' fields of the per-part document (docs/catalog.md, "Probabilities"):
+per face, per pose, per strategy and for the part, from a ``probability.PartProbabilities``
+(None where the drop model could not be built: every field null).  Probabilities rounded to
+1e-9, expected wobbles and seconds to 1e-6; tilts in degrees."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .drop import DROP_MODEL
+from .feeder import Feeder
+from .probability import PartProbabilities
+
+
+def _p(x: float) -> float:
+    return round(float(x), 9) + 0.0
+
+
+def face_columns(probs: PartProbabilities | None, n: int) -> dict:
+    """``face_fields`` as columns, for the document's ``face_table``."""
+    if probs is None:
+        return {"drop_probability": None, "solid_angle_probability": None, "settles_on": None}
+    d = probs.drop
+    return {"drop_probability": [_p(x) for x in d.probability.tolist()],
+            "solid_angle_probability": [_p(x) for x in d.solid_angle.tolist()],
+            "settles_on": d.settles_on.tolist()}
+
+
+def pose_drop(probs: PartProbabilities | None, faces) -> float | None:
+    """A pose's drop probability: the sum over its faces."""
+    return None if probs is None else _p(probs.drop.probability[list(faces)].sum())
+
+
+def face_fields(probs: PartProbabilities | None, i: int) -> dict:
+    """A face's fields in the document: its drop probability (quasi-static, exact), trimesh's
+    solid-angle figure, and the face the part rolls to from it with the table flat."""
+    if probs is None:
+        return {"drop_probability": None, "solid_angle_probability": None, "settles_on": None}
+    d = probs.drop
+    return {"drop_probability": _p(d.probability[i]), "solid_angle_probability": _p(d.solid_angle[i]),
+            "settles_on": int(d.settles_on[i])}
+
+
+def document_fields(probs: PartProbabilities | None) -> dict:
+    """The part-level fields: the drop and wobble models' names, the distribution parts arrive with
+    (the drop distribution, or conditioned on the initial faces) and the kernel check."""
+    if probs is None:
+        return {"drop_model": None, "wobble_model": None, "start_distribution": None, "kernel_check": None}
+    c = probs.check
+    return {"drop_model": DROP_MODEL, "wobble_model": probs.wobble_model, "start_distribution": _distribution(probs.start),
+            "kernel_check": {"outside_graph": [list(x) for x in c.outside_graph],
+                             "differs": [[k, f, list(g), list(p)] for k, f, g, p in c.differs]}}
+
+
+
+def disagreements(doc: dict, entry: dict) -> list:
+    """Where the wobble physics and a strategy entry's plan part ways (the document's
+    ``kernel_check.differs`` at the entry's actions): per step, per (plan, physics) pair,
+    {"step", "tilt_deg", "faces": the faces a part may be on before the step that go
+    differently, "share": the parts on them then (probability), "plan": the faces the
+    planner's graph leaves a part on from there, "physics": those the kernel's chain does}.
+    Empty without probabilities, or where they agree: this is what a yield below one on a
+    strategy that forces its faces comes from."""
+    check, steps = doc.get("kernel_check"), entry.get("steps")
+    if not check or not steps:
+        return []
+    differs = {}
+    for k, f, plan, physics in check["differs"]:
+        differs.setdefault(k, []).append((f, tuple(plan), tuple(physics)))
+    before = dict(doc["start_distribution"])
+    out = []
+    for number, (k, step) in enumerate(zip(entry["strategy"], steps), start=1):
+        groups: dict = {}
+        for f, plan, physics in differs.get(k, ()):
+            if before.get(f, 0.0) > 0:
+                groups.setdefault((plan, physics), []).append(f)
+        for (plan, physics), faces in sorted(groups.items(), key=lambda g: -sum(before[f] for f in g[1])):
+            out.append({"step": number, "tilt_deg": step["tilt_deg"], "faces": faces,
+                        "share": sum(before[f] for f in faces), "plan": list(plan), "physics": list(physics)})
+        before = dict(step["distribution"])
+    return out
+
+def strategy_fields(probs: PartProbabilities | None, actions, faces, feeder: Feeder) -> dict:
+    """A strategy's fields: per step {tilt_deg, repetitions, expected_wobbles,
+    distribution [[face, p], ...]}, the yield on ``faces``, the total repetitions and
+    expected wobbles, and the cycle time in seconds per part."""
+    if probs is None:
+        return {"steps": None, "yield": None, "repetitions": None, "expected_wobbles": None, "cycle_s": None}
+    o = probs.odds(actions)
+    reps = o.repetitions
+    return {
+        "steps": [{"tilt_deg": round(math.degrees(s.tilt), 9) + 0.0, "repetitions": s.repetitions,
+                   "expected_wobbles": round(s.expected_wobbles, 6) + 0.0, "distribution": _distribution(s.distribution)}
+                  for s in o.steps],
+        "yield": _p(o.yield_on(faces)),
+        "repetitions": reps,
+        "expected_wobbles": round(o.expected_wobbles, 6) + 0.0,
+        "cycle_s": None if reps is None else round(reps * feeder.wobble_s, 6) + 0.0,
+    }
+
+
+def _distribution(p: np.ndarray) -> list:
+    return [[f, _p(p[f])] for f in np.flatnonzero(np.round(p, 9) > 0).tolist()]
