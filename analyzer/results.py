@@ -24,11 +24,11 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "shortest_len", "min_window_deg", "max_tilt_deg", "best_faces", "flags", "error",
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
-                   "yield", "repetitions", "expected_wobbles", "cycle_s")
+                   "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected")
 _INT = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses", "orientable_poses",
         "symmetry_order", "n_advice", "repetitions")
 _FLOAT = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
-          "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s")
+          "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected")
 
 
 def json_path(part_id: str) -> str:
@@ -68,6 +68,7 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
                    symmetry_order=doc["symmetry"]["order"])
         sim = doc.get("simulation")  # only when the run simulated this part
         row["sim_success"] = sim["success_rate"] if sim else None
+        row["sim_expected"] = sim.get("model_success_rate") if sim else None
         if best is not None:
             row.update(shortest_len=best["length"], min_window_deg=best["min_window_deg"],
                        max_tilt_deg=max((abs(t) for t in best["tilts_deg"]), default=0.0),

@@ -44,7 +44,8 @@ def test_simulate_flagged_replays_only_the_flagged_parts(tmp_path):
     assert sim["complete"] and sim["animation"] == "wedge.gif" and (out / "parts" / "wedge.gif").is_file()
     rows = {r["part"]: r for r in read_summary(out)}
     assert float(rows["wedge"]["sim_success"]) == sim["success_rate"]
-    assert rows["brick"]["sim_success"] == ""
+    assert float(rows["wedge"]["sim_expected"]) == sim["model_success_rate"]
+    assert rows["brick"]["sim_success"] == rows["brick"]["sim_expected"] == ""
     codes = [f["code"] for f in wedge["flags"]]
     assert ("fails_in_simulation" in codes) == (sim["success_rate"] < wedge["feeder"]["min_yield"])
     assert codes == sorted(codes, key=CODES.index)
