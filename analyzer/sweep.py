@@ -1,6 +1,7 @@
 """The transitions of one wobble under the dynamic model, over every downhill direction:
 for each resting face i, the tilt intervals on which a wobble from i can end on face o
-(docs/theory.md, "One wobble, every direction").
+(docs/theory.md, "One wobble, every direction"), and at a given tilt the share of
+directions that end on each face (``wobble_kernels``: the dynamic model's wobble kernel).
 
 For one direction psi the wobble is deterministic (``dynamics.rise`` and ``descend``): the
 rise passes stages s = 0, 1, ... starting at tilts 0 = phi_0(psi) < phi_1(psi) < ..., and a
