@@ -413,7 +413,10 @@ def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
     """The n x n row-stochastic wobble kernel of a ``PartPlan`` at ``tilt_deg`` degrees:
     row i is the distribution of the face the part rests on after one wobble from face i:
     the plan's model's wobble (``physical`` and ``paper``: the quasi-static one,
-    ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included)."""
+    ``wobble.tilted_landing``; ``dynamic``: ``DynamicWobbling``'s, falls included).
+    ValueError for a tilt outside [0, 90] degrees."""
+    if not 0.0 <= float(tilt_deg) <= 90.0:
+        raise ValueError(f"the tilt must be between 0 and 90 degrees, got {tilt_deg!r}")
     k = kernel_at(plan, math.radians(tilt_deg))
     return k if isinstance(k, np.ndarray) else k.toarray()
 

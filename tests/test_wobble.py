@@ -97,6 +97,12 @@ def test_api_kernel_at_zero_tilt_is_the_identity_on_resting_faces():
     assert np.array_equal(wobble_kernel(plan, 0.0), np.eye(6))
 
 
+@pytest.mark.parametrize("tilt", [-5.0, 90.5, float("nan"), float("inf")])
+def test_api_kernel_refuses_a_tilt_no_table_has(tilt):
+    with pytest.raises(ValueError, match="between 0 and 90 degrees"):
+        wobble_kernel(analyze_part(box(2, 1, 1)), tilt)
+
+
 def _mc_parts():
     out = []
     for seed in (21, 22):
