@@ -25,10 +25,11 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
                    "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected")
-_INT = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses", "orientable_poses",
-        "symmetry_order", "n_advice", "repetitions")
-_FLOAT = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
-          "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected")
+#: summary.csv columns holding numbers (empty for failed parts).
+INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
+               "orientable_poses", "symmetry_order", "n_advice", "repetitions")
+FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
+                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected")
 
 
 def json_path(part_id: str) -> str:
@@ -88,12 +89,12 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
 def summary_frame(rows: list) -> pd.DataFrame:
     """The summary table, sorted by part id, with fixed column types (nullable integers)."""
     df = pd.DataFrame(sorted(rows, key=lambda r: r["part"]), columns=list(SUMMARY_COLUMNS))
-    for c in _INT:
+    for c in INT_COLUMNS:
         df[c] = df[c].astype("Int64")
-    for c in _FLOAT:
+    for c in FLOAT_COLUMNS:
         df[c] = df[c].astype("float64")
     df["cached"] = df["cached"].astype("bool")
-    for c in set(SUMMARY_COLUMNS) - set(_INT) - set(_FLOAT) - {"cached"}:
+    for c in set(SUMMARY_COLUMNS) - set(INT_COLUMNS) - set(FLOAT_COLUMNS) - {"cached"}:
         df[c] = df[c].fillna("").astype("str")
     return df
 

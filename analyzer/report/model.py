@@ -14,13 +14,9 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
+from ..results import FLOAT_COLUMNS, INT_COLUMNS
 from ..serialize import face_records, level_classes, transition_records
 
-#: summary.csv columns holding numbers (empty for failed parts).
-INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
-               "orientable_poses", "symmetry_order", "n_advice", "repetitions")
-FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
-                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected")
 #: Parts with at most this many faces get the transition graphs (paper, figures 3-4).
 SMALL_PART_FACES = 30
 
