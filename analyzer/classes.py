@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
-from .digraph import adjacency, strong_components
+from .digraph import adjacency, strong_components, unique_inverse
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -189,24 +189,6 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
         rep_u[right], rep_v[right] = new_u[~joined], new_v[~joined]
         active = active[lo[active] < hi[active]]
     return lo
-
-
-def unique_inverse(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``np.unique(values, return_inverse=True)`` of non-negative int64 values, by one sort
-    of the values with their positions packed into the low bits (numpy sorts int64 several
-    times faster than it argsorts them, which np.unique does; values too large to pack
-    leave it to np.unique)."""
-    shift = max(len(values) - 1, 1).bit_length()
-    if not len(values) or int(values.max()) >= 1 << (62 - shift):
-        return np.unique(values, return_inverse=True)
-    packed = np.sort((values << shift) | np.arange(len(values)))
-    key = packed >> shift
-    first = np.empty(len(key), dtype=bool)
-    first[0] = True
-    np.not_equal(key[1:], key[:-1], out=first[1:])
-    inverse = np.empty(len(values), dtype=np.int64)
-    inverse[packed & ((1 << shift) - 1)] = np.cumsum(first) - 1
-    return key[first], inverse
 
 
 def class_hierarchy(n: int, trans: Transitions, spectrum: Spectrum) -> ClassHierarchy:

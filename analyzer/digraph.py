@@ -36,6 +36,24 @@ def unique_keys(keys) -> np.ndarray:
     return key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
 
 
+def unique_inverse(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(values, return_inverse=True)`` of non-negative int64 values, by one sort
+    of the values with their positions packed into the low bits (numpy sorts int64 several
+    times faster than it argsorts them, which np.unique does; values too large to pack
+    leave it to np.unique)."""
+    shift = max(len(values) - 1, 1).bit_length()
+    if not len(values) or int(values.max()) >= 1 << (62 - shift):
+        return np.unique(values, return_inverse=True)
+    packed = np.sort((values << shift) | np.arange(len(values)))
+    key = packed >> shift
+    first = np.empty(len(key), dtype=bool)
+    first[0] = True
+    np.not_equal(key[1:], key[:-1], out=first[1:])
+    inverse = np.empty(len(values), dtype=np.int64)
+    inverse[packed & ((1 << shift) - 1)] = np.cumsum(first) - 1
+    return key[first], inverse
+
+
 def adjacency(n: int, src, dst) -> csr_array:
     """The adjacency matrix (float64 ones) in canonical form: edges sorted by (src, dst),
     each once; also what scipy's other graph searches read fastest."""

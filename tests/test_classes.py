@@ -13,6 +13,7 @@ from analyzer.angles import Transitions
 from analyzer.classes import (LevelClasses, Projector, class_hierarchy, forward_projection, merge_levels,
                               recurrent_classes, transition_graph)
 from analyzer.cover import from_bits, to_bits
+from analyzer.digraph import unique_inverse
 from analyzer.shapes import random_polytope
 from analyzer.spectrum import angle_spectrum
 
@@ -178,7 +179,7 @@ def test_unique_inverse_equals_numpy(size, high):
     """merge_levels' sort-based np.unique(return_inverse=True), and its fallback to
     np.unique for values too large to pack with their positions."""
     values = np.random.default_rng(size).integers(0, high, size=size, dtype=np.int64)
-    keys, inverse = classes.unique_inverse(values)
+    keys, inverse = unique_inverse(values)
     expected_keys, expected_inverse = np.unique(values, return_inverse=True)
     assert np.array_equal(keys, expected_keys) and np.array_equal(inverse, expected_inverse)
     assert keys.dtype == np.int64 and inverse.dtype == expected_inverse.dtype
