@@ -27,7 +27,7 @@ from .margins import DEFAULT_COM_TOLERANCE, PlanMargins, angle_spread, parse_com
 from .mass import center_of_mass, gyration
 from .meshio import load_mesh
 from .poses import PoseDeclaration, Poses, part_poses
-from .probability import WOBBLINGS, DynamicWobbling, PartProbabilities, Wobbling
+from .probability import WOBBLINGS, DynamicWobbling, PartProbabilities, Wobbling, plan_wobbling
 from .spectrum import Spectrum, angle_spectrum, margin_tilts
 from .strategy import Planner, Strategy
 from .sweep import sample_wobbles, wobble_table
@@ -326,10 +326,9 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
             wobbling = WOBBLINGS[again].for_feeder(feeder)
         elif graphs is None:
             wobbling = Wobbling(faces, trans, c, feeder)
+        elif samples is None:  # the same part again, whose probabilities had failed
+            wobbling = plan_wobbling(again).for_feeder(feeder)
         else:
-            if samples is None:  # the same part again, whose probabilities had failed
-                rigid = rigid_part(faces, c, J, params.restitution, params.stable_tol)
-                samples = sample_wobbles(rigid, np.flatnonzero(trans.stable))
             wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
         if graphs is None:
             spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])

@@ -130,13 +130,18 @@ class Wobbling:
     too).  Not part of the plan: it keeps the kernels it has computed."""
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder):
+        self._setup(faces, transitions, com, feeder)
+        self.tips = tips(faces, com, self.stable)
+        self.landing = tilted_landing(self.settle)
+        # self.made: tilt -> (Moves, kernel, its chain among the stable faces)
+
+    def _setup(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder) -> None:
+        """What either model's wobbles start from: the drop model and no kernel yet."""
         self.transitions, self.feeder = transitions, feeder
         self.stable = np.asarray(transitions.stable)
         self.drop, _ = drop(faces, com, self.stable)
         self.settle = self.drop.settles_on
-        self.tips = tips(faces, com, self.stable)
-        self.landing = tilted_landing(self.settle)
-        self.made: dict = {}  # tilt -> (Moves, kernel, its chain among the stable faces)
+        self.made: dict = {}  # tilt -> (the model's moves, kernel, its chain among the stable faces)
         self.chosen: dict = {}  # action -> tilt
 
     def for_feeder(self, feeder: Feeder) -> "Wobbling":
@@ -231,13 +236,9 @@ class DynamicWobbling(Wobbling):
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):
-        self.transitions, self.feeder = transitions, feeder
-        self.stable = np.asarray(transitions.stable)
-        self.drop, _ = drop(faces, com, self.stable)
-        self.settle = self.drop.settles_on
+        self._setup(faces, transitions, com, feeder)
         self.part, self.samples = part, samples
-        self.made: dict = {}  # tilt -> ((faces, share) rolling away, kernel, its chain)
-        self.chosen: dict = {}
+        # self.made: tilt -> ((faces, share) rolling away, kernel, its chain)
 
     def _make(self, tilts) -> None:
         new = sorted(set(tilts) - set(self.made))
@@ -426,13 +427,14 @@ def kernel_at(plan, tilt: float):
     part), from the plan's own wobbles where they are kept."""
     wobbling = WOBBLINGS.get(plan)
     if wobbling is None:
-        wobbling = WOBBLINGS[plan] = _wobbling(plan)
+        wobbling = WOBBLINGS[plan] = plan_wobbling(plan)
     wobbling._make([tilt])
     return wobbling.made[tilt][1]
 
 
-def _wobbling(plan) -> Wobbling:
-    """A plan's wobbles made afresh (a plan without probabilities, or unpickled)."""
+def plan_wobbling(plan) -> Wobbling:
+    """A plan's wobbles made afresh, for its own feeder (a plan without probabilities, or
+    unpickled)."""
     if plan.params.model != "dynamic":
         return Wobbling(plan.faces, plan.transitions, plan.com, plan.feeder)
     part = rigid_part(plan.faces, plan.com, plan.gyration, plan.params.restitution, plan.params.stable_tol)

@@ -176,6 +176,11 @@ def test_planning_again_for_another_feeder_gives_a_fresh_plans_odds():
         # (a plan from hull faces does not know the file's triangles)
         fresh.update(com_source="given", n_triangles=0, watertight=False)
         assert dumps(plan_to_dict(again)) == dumps(fresh)
+    # A plan whose wobbles are not kept (its probabilities failed, or it was unpickled) has
+    # them made afresh for the re-plan: the same document.
+    del WOBBLINGS[plan]
+    again = analyze_part(plan, params=params, feeder=feeder)
+    assert dumps(plan_to_dict(again)) == dumps(fresh)
 
 
 def test_replay_odds_are_the_kernels_powers():
