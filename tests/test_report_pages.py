@@ -150,7 +150,8 @@ def test_the_simulated_replay_when_the_document_has_one(tmp_path):
     assert f"from {sim['starts']} resting faces" in replay
     assert f"{sim['success']} of {sim['starts']} starts" in replay
     assert f"{sim['wobbles_outside_model']} of {sim['wobbles']} wobbles" in replay
-    assert f"expect {sim['model_success_rate'] * sim['starts']:.1f} with those wobbles" in replay
+    assert f"starts (the plan's own wobble odds expect {sim['model_success_rate'] * sim['starts']:.1f} with those " \
+        "wobbles);" in replay
     del sim["model_success_rate"]  # (a document simulated before the field existed)
     assert "expect" not in simulated_replay(page(doc))
     assert re.search(rf"ended as planned from {sim['success']} of {sim['starts']} starts", sheet(doc, tmp_path))
