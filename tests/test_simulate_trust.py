@@ -78,3 +78,21 @@ def test_large_corner_spheres_fail_the_thresholds(trust):
     coin tips ~0.15 deg early (the reason for SETTINGS.corner_radius = 1e-6)."""
     big = replace(SETTINGS, corner_radius=1e-3)
     assert not all(stays for _, stays, _ in trust.threshold_errors(big, margin_deg=0.01))
+
+
+def test_coin_that_rolled_away_comes_to_rest_on_the_flat_table(trust):
+    """The replay of issue 12's coin: from a facet, one wobble at its plan's 73.41 deg
+    sends it rolling down the table like a wheel.  Back on the flat table the impacts
+    between its rim facets (each keeps 95.5 % of the energy, Housner's loss) stop it by
+    themselves, well after the 5 s the replay used to wait, and the settling gains no
+    energy: the flat table must wait that long (SETTINGS.settle_s)."""
+    plan, part = trust.coin_part(SETTINGS)
+    table = MujocoTable(part, SETTINGS)
+    rng = np.random.default_rng([0, 1])  # the replay's draws for its start on face 1
+    table.place(resting_rotation(plan.faces.normals[1], rng.uniform(0, 2 * math.pi)))
+    table.settle()
+    table.run(4.5, Wobble(math.radians(73.41), rng.uniform(0, 2 * math.pi), 2.0, 0.5))
+    flat = table.time
+    health, at_rest = table.settle()
+    assert at_rest and health.ok(SETTINGS)
+    assert table.time - flat > 5.0

@@ -7,12 +7,13 @@ coin (``analyzer.shapes.Coin``, centre of mass 0.05 below the middle).
 
     python validation/replay_plans.py --model physical              # MuJoCo (the package's settings)
     python validation/replay_plans.py --model physical --engine pybullet   # the cross-check
-    python validation/replay_plans.py --model dynamic               # once the dynamic model exists
+    python validation/replay_plans.py --model dynamic               # the dynamic model's plans
 
 Prints a markdown table (and ``--json PATH`` writes every replay's document).  A wobble is
 "outside the model" when it leaves the part on a face the plan's model does not allow
 from the face it started on at that step's tilt; "still moving" when the part had not come
-to rest 5 s after the table was flat again (a coin rolling away like a wheel).
+to rest ``SimSettings.settle_s`` (120 s) after the table was flat again (a coin rolling away
+like a wheel).
 """
 from __future__ import annotations
 

@@ -85,11 +85,15 @@ class SimSettings:
     #: Held at the tilt so that a transition begun at the top finishes before the return.
     hold_s: float = 0.5
     #: After a wobble (and after placing or dropping the part) the flat table waits until
-    #: the part is at rest: speeds below these for ``rest_s``, at most ``settle_s``.
+    #: the part is at rest: speeds below these for ``rest_s``, at most ``settle_s``.  A
+    #: part that rolled away on a rim keeps rolling on the flat table until the impacts
+    #: between its rim facets (Housner's loss, 4.5 % of the energy per facet on the coin)
+    #: have spent its energy: the coin at 1 m rolls and rocks for up to a minute after a
+    #: wobble at 73 deg, so 5 s cut off motion that stops by itself (validation/README.md).
     rest_speed: float = 1e-4      # m/s of the COM
     rest_omega: float = 1e-2      # rad/s
     rest_s: float = 0.2
-    settle_s: float = 5.0
+    settle_s: float = 120.0
     #: A random drop starts with the part's lowest corner this far above the table
     #: (fraction of its size): a part arriving on the table falls a little.
     drop_height: float = 0.1
