@@ -174,7 +174,7 @@ def cmd_simulate(args) -> int:
     from .meshio import load_mesh
 
     run = load_simulator()
-    from .simulate.text import replay_text
+    from .simulate.text import replay_text, scan_text
 
     target = Target.parse(args.target, args.target_tol) if args.target else None
     mesh = load_mesh(args.part)
@@ -184,12 +184,19 @@ def cmd_simulate(args) -> int:
                                gif=args.gif)
     if result is None:
         raise AnalyzerError(f"{args.part}: the plan has no strategy to replay")
+    scan = run.scan_tilts(plan, mesh, str(args.part), args.scan, wobbles=args.wobbles, drops=args.drops,
+                          seed=args.seed) if args.scan else None
     if args.json:
-        sys.stdout.write(dumps(result.to_dict()))
+        doc = result.to_dict()
+        if scan is not None:
+            doc["tilt_scan"] = [row.to_dict() for row in scan]
+        sys.stdout.write(dumps(doc))
     else:
         import mujoco
 
         sys.stdout.write(replay_text(result, mujoco.__version__))
+        if scan is not None:
+            sys.stdout.write(scan_text(scan))
         if args.gif:
             sys.stdout.write(f"  animation: {args.gif}\n")
     return 0
@@ -390,6 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=int, default=0, help="random seed of yaws, drops and wobble directions (default 0)")
     m.add_argument("--json", action="store_true", help="print the JSON result instead of text")
     m.add_argument("--gif", metavar="PATH", help="also write an animation of one start (one wobble per step)")
+    m.add_argument("--scan", type=_count("--scan"), metavar="N",
+                   help="also replay each step at N tilts across its window (N replays per step): "
+                        "where in the window the plan holds on the simulated table")
     add_plan_options(m)
     add_feeder_options(m, f"default {d.tilt_accuracy_deg:g}°, {d.max_tilt_deg:g}°, {d.max_wobbles}")
     m.set_defaults(func=cmd_simulate)

@@ -218,3 +218,48 @@ def test_cli_rejects_bad_counts(capsys):
     with pytest.raises(SystemExit):
         main(["simulate", str(DEMO / "misc" / "tetrahedron.stl"), "--wobbles", "0"])
     assert "--wobbles must be a positive whole number" in capsys.readouterr().err
+
+
+def test_with_tilt_moves_one_step_only():
+    """A scan replays the strategy with one step's tilt moved: that step's action and
+    window stay, every other step keeps the plan's tilt, and the model's allowed
+    transitions (the action's) are unchanged; the original schedule is untouched."""
+    plan = polytope_plan(2)
+    schedule = recommended_schedule(plan)
+    assert len(schedule.steps) == 2
+    lo, hi = schedule.steps[1].window
+    moved = schedule.with_tilt(1, 0.25 * lo + 0.75 * hi)
+    assert moved.steps[0] == schedule.steps[0]
+    assert moved.steps[1].tilt == 0.25 * lo + 0.75 * hi != schedule.steps[1].tilt
+    assert (moved.steps[1].action, moved.steps[1].window) == (schedule.steps[1].action, schedule.steps[1].window)
+    assert schedule.steps[1].tilt == plan.spectrum.tilt[schedule.steps[1].action]
+    for face in schedule.resting:
+        assert moved.allowed(face, moved.steps[1].action) == schedule.allowed(face, schedule.steps[1].action)
+    assert moved.expected(schedule.resting[0]) == schedule.expected(schedule.resting[0])
+
+
+def test_tilt_scan_replays_the_middles_of_the_window(capsys):
+    """``analyzer simulate --scan 2``: per step, replays at the middles of two equal
+    halves of its window, each with the plan's kernels' expectation at that tilt."""
+    from analyzer.meshio import load_mesh
+    from analyzer.simulate.run import scan_tilts
+
+    mesh = load_mesh(DEMO / "misc" / "tetrahedron.stl")
+    plan = analyze_part(mesh)
+    lo, hi = recommended_schedule(plan).steps[0].window
+    hi = min(hi, math.radians(plan.feeder.max_tilt_deg))
+    rows = scan_tilts(plan, mesh, "tetrahedron", 2, wobbles=1, seed=0)
+    assert [r.step for r in rows] == [0, 0]
+    assert [r.tilt for r in rows] == [lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
+    for r in rows:
+        assert r.starts == 4 and r.wobbles == 4 and 0 <= r.success <= 4
+        assert r.model_success_rate == pytest.approx(replay_odds(plan, (r.tilt,), (0,), 1, [0, 1, 2, 3]), abs=1e-6)
+    assert rows[0].model_success_rate != pytest.approx(rows[1].model_success_rate)
+    assert main(["simulate", str(DEMO / "misc" / "tetrahedron.stl"), "--wobbles", "1", "--scan", "2",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [row["tilt_deg"] for row in doc["tilt_scan"]] == [round(math.degrees(r.tilt), 9) for r in rows]
+    assert [row["success"] for row in doc["tilt_scan"]] == [r.success for r in rows]
+    assert main(["simulate", str(DEMO / "misc" / "tetrahedron.stl"), "--wobbles", "1", "--scan", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "tilt scan" in text and f"step 1 at {math.degrees(rows[1].tilt):.2f}°: ended as planned" in text

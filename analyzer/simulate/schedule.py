@@ -9,6 +9,7 @@ plan's ids; angles radians.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -55,6 +56,14 @@ class Schedule:
         self._out = [[] for _ in range(hier.n)]
         for a, b, k in zip(hier.src.tolist(), hier.dst.tolist(), hier.edge_levels().tolist()):
             self._out[a].append((k, b))
+
+    def with_tilt(self, step: int, tilt: float) -> "Schedule":
+        """The same schedule with step ``step``'s tilt set to ``tilt`` (radians; the model's
+        allowed transitions are the action's, so they stay)."""
+        other = copy.copy(self)
+        s = self.steps[step]
+        other.steps = self.steps[:step] + (Step(s.action, float(tilt), s.window),) + self.steps[step + 1:]
+        return other
 
     def _allowed(self, face: int, action: int) -> frozenset:
         """Faces one wobble at ``action`` may leave the part on, starting on ``face``: the

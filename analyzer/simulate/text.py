@@ -49,3 +49,17 @@ def replay_text(r: ReplayResult, engine_version: str = "") -> str:
         f"{_face(s.start if s.start is not None else s.placed)} -> {_face(s.step_faces[-1] if s.step_faces else s.placed)}"
         f"{'' if s.success else ' (missed)'}" for s in r.starts))
     return "\n".join(lines) + "\n"
+
+
+def scan_text(rows) -> str:
+    """``run.scan_tilts``' rows, one line per replayed tilt."""
+    if not rows:
+        return ""
+    lines = ["  tilt scan (one step's tilt moved across its window, the other steps at the plan's; "
+             "the same starts and seed):"]
+    for r in rows:
+        expects = "" if r.model_success_rate is None else \
+            f" (the model expects {r.model_success_rate * r.starts:.1f})"
+        lines.append(f"    step {r.step + 1} at {math.degrees(r.tilt):.2f}°: ended as planned {r.success}/{r.starts}"
+                     f"{expects}; wobbles outside the model {r.outside_model} of {r.wobbles}")
+    return "\n".join(lines) + "\n"
