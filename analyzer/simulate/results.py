@@ -136,3 +136,22 @@ class ReplayResult:
                 for s in self.starts
             ],
         }
+
+
+@dataclass(frozen=True)
+class ScanRow:
+    """One replay of a tilt scan: step ``step``'s tilt moved to ``tilt`` (radians; every
+    other step at the plan's tilt), and what the replay and the plan's kernels say."""
+
+    step: int
+    tilt: float
+    success: int
+    starts: int
+    model_success_rate: float | None
+    wobbles: int
+    outside_model: int
+
+    def to_dict(self) -> dict:
+        return {"step": self.step, "tilt_deg": _deg(self.tilt), "success": self.success, "starts": self.starts,
+                "model_success_rate": None if self.model_success_rate is None else round(self.model_success_rate, 6),
+                "wobbles": self.wobbles, "wobbles_outside_model": self.outside_model}

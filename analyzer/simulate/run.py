@@ -4,18 +4,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from ..analyze import PartPlan
-from ..serialize import _deg
 from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
 from .replay import replay, replay_start
-from .results import ReplayResult
+from .results import ReplayResult, ScanRow
 from .schedule import recommended_schedule
 
 
@@ -41,34 +39,16 @@ def simulate_plan(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, *, wo
     return result
 
 
-@dataclass(frozen=True)
-class ScanRow:
-    """One replay of a tilt scan: step ``step``'s tilt moved to ``tilt`` (radians; every
-    other step at the plan's tilt), and what the replay and the plan's kernels say."""
-
-    step: int
-    tilt: float
-    success: int
-    starts: int
-    model_success_rate: float | None
-    wobbles: int
-    outside_model: int
-
-    def to_dict(self) -> dict:
-        return {"step": self.step, "tilt_deg": _deg(self.tilt), "success": self.success, "starts": self.starts,
-                "model_success_rate": None if self.model_success_rate is None else round(self.model_success_rate, 6),
-                "wobbles": self.wobbles, "wobbles_outside_model": self.outside_model}
-
-
 def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_per_step: int, *,
                wobbles: int = 15, drops: int | None = None, seed: int = 0,
                settings: SimSettings = SETTINGS) -> tuple:
     """Where in each step's window the plan holds on the simulated table: for every step
     of the recommended strategy, ``tilts_per_step`` replays (the same starts and seed as
     ``simulate_plan``) with that step's tilt at the middles of as many equal slices of its
-    window (up to the feeder's steepest tilt).  The plan's own tilt comes from the model's margins; the simulator may find
-    that part of the window carries the part past faces the model stops it on (validation/
-    README.md: polytope A holds from 34-39 deg, not at 41-46 deg).  () without a strategy."""
+    window (up to the feeder's steepest tilt).  The plan's own tilt has the model's largest
+    margin; the simulator may find that part of the window carries the part past faces the
+    model stops it on (validation/README.md: polytope A ends as planned from every start at
+    34-39 deg, from 5-10 of 11 at 41-46 deg).  () without a strategy."""
     schedule = recommended_schedule(plan)
     if schedule is None:
         return ()
