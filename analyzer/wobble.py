@@ -55,6 +55,27 @@ MAX_ROLL = 6
 TWO_PI = 2 * math.pi
 
 
+#: Arrays at least this long get ``_turn``'s quick path (below, its extra steps cost more
+#: than numpy's mod).
+_TURN_QUICK = 256
+
+
+def _turn(x) -> np.ndarray:
+    """np.mod(x, TWO_PI), bit for bit, quicker on long arrays (numpy's float mod, fmod then
+    a sign fix, costs some 20 ns an element; the landing's rounds take it on hundreds of
+    thousands).  fmod is exact, so for x in [-2 pi, 4 pi) the result is x + 2 pi where
+    x < 0 (the sign fix's one rounding), x - 2 pi where x >= 2 pi (exact) and x elsewhere;
+    the other elements, and short arrays, take np.mod."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size < _TURN_QUICK:
+        return np.mod(x, TWO_PI)
+    out = x + TWO_PI * (x < 0) - TWO_PI * (x >= TWO_PI)
+    far = (x < -TWO_PI) | (x >= 2 * TWO_PI)
+    if far.any():
+        out[far] = np.mod(x[far], TWO_PI)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Tips(ReadOnlyArrays):
     """The closed form's data for every ordered pair of adjacent faces, in (src, dst)
@@ -132,8 +153,8 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     ccw = np.einsum("ij,ij->i", cross(a - faces.centroids[src], b - faces.centroids[src]), n_i) > 0
     first, second = np.where(ccw[:, None], a, b), np.where(ccw[:, None], b, a)
     at_first, at_second = angle(first - foot, src), angle(second - foot, src)
-    width = np.mod(at_second - at_first, TWO_PI)
-    lo = np.where(exit_, np.mod(at_first - normal + math.pi, TWO_PI) - math.pi, 0.0)
+    width = _turn(at_second - at_first)
+    lo = np.where(exit_, _turn(at_first - normal + math.pi) - math.pi, 0.0)
     hi = np.where(exit_, lo + width, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         tan_edge = np.where(s > 0, s / height[src], 0.0)
@@ -144,7 +165,7 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     n = faces.n
     # The span of an unstable face: its entry sectors are contiguous, so it runs from the
     # sector no other one ends at, over their total width.
-    span_start, span_width = _spans(n, src, entry, np.mod(at_second, TWO_PI), np.mod(at_first - at_second, TWO_PI))
+    span_start, span_width = _spans(n, src, entry, _turn(at_second), _turn(at_first - at_second))
     seg = np.linalg.norm(a + np.clip(np.einsum("ij,ij->i", foot - a, b - a) / np.einsum("ij,ij->i", b - a, b - a),
                                      0.0, 1.0)[:, None] * (b - a) - foot, axis=1)
     rank = np.empty(len(order), dtype=np.int64)
@@ -156,11 +177,11 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     nearest = np.where(stable, -1, rank[first_row])
     return Tips(src=src[order], dst=dst[order], exit=exit_[order], lo=lo[order], hi=hi[order],
                 tan_edge=tan_edge[order], normal=normal[order], entry=entry[order],
-                in_start=np.where(entry, np.mod(at_second, TWO_PI), 0.0)[order],
-                in_width=np.where(entry, np.mod(at_first - at_second, TWO_PI), 0.0)[order],
+                in_start=np.where(entry, _turn(at_second), 0.0)[order],
+                in_width=np.where(entry, _turn(at_first - at_second), 0.0)[order],
                 tan_edge_in=np.where(entry, -s / height[src], 0.0)[order], span_start=span_start,
                 span_width=span_width, nearest=nearest,
-                unfold=np.mod(unfold, TWO_PI)[order], stable=stable.copy())
+                unfold=_turn(unfold)[order], stable=stable.copy())
 
 
 def _spans(n: int, src: np.ndarray, entry: np.ndarray, in_start: np.ndarray, in_width: np.ndarray) -> tuple:
@@ -176,8 +197,8 @@ def _spans(n: int, src: np.ndarray, entry: np.ndarray, in_start: np.ndarray, in_
     size = count[face]
     a = np.repeat(np.arange(len(rows)), size)
     b = first[face][a] + np.arange(len(a)) - np.repeat(np.cumsum(size) - size, size)
-    ends = np.mod(in_start[rows] + in_width[rows], TWO_PI)
-    gap = np.abs(np.mod(in_start[rows][a] - ends[b] + math.pi, TWO_PI) - math.pi)
+    ends = _turn(in_start[rows] + in_width[rows])
+    gap = np.abs(_turn(in_start[rows][a] - ends[b] + math.pi) - math.pi)
     gap = np.minimum.reduceat(gap, np.cumsum(size) - size) if len(gap) else gap
     # The first row of largest gap per face: sort by (face, -gap, row).
     best = np.lexsort((np.arange(len(rows)), -gap, face))
@@ -292,7 +313,7 @@ class _Items:
 def _overlap(a, w, c, v):
     """The overlap of the arcs [a, a + w] and [c, c + v] (each at most a half-turn, so
     one arc at most): (its start, measured from a, and its width; 0 if none)."""
-    d1, d2 = np.mod(c - a, TWO_PI), np.mod(a - c, TWO_PI)
+    d1, d2 = _turn(c - a), _turn(a - c)
     head = d1 < w
     rel = np.where(head, d1, 0.0)
     size = np.where(head, np.minimum(v, w - d1), np.where(d2 < v, np.minimum(w, v - d2), 0.0))
@@ -302,7 +323,7 @@ def _overlap(a, w, c, v):
 def _half_circle(x, y):
     """The arc where x cos(psi) + y sin(psi) < 0: (start, width pi), empty (width 0) if
     x = y = 0."""
-    return np.mod(np.arctan2(y, x) + math.pi / 2, TWO_PI), np.where(np.hypot(x, y) > 0, math.pi, 0.0)
+    return _turn(np.arctan2(y, x) + math.pi / 2), np.where(np.hypot(x, y) > 0, math.pi, 0.0)
 
 
 #: Radians an edge's sector is widened by when looking for the items that may cross it
@@ -340,7 +361,7 @@ class _QuasiStatic:
         # line distance over the height (tan of the edge's line angle), the face beyond
         # and the unfolding gain.
         self.edges = {
-            "exit": (np.mod(t.normal[ex] + t.lo[ex], TWO_PI), (t.hi - t.lo)[ex], t.normal[ex], t.tan_edge[ex],
+            "exit": (_turn(t.normal[ex] + t.lo[ex]), (t.hi - t.lo)[ex], t.normal[ex], t.tan_edge[ex],
                      t.dst[ex], t.unfold[ex], t.src[ex]),
             "entry": (t.in_start[en], t.in_width[en], t.normal[en] + math.pi, t.tan_edge_in[en], t.dst[en],
                       t.unfold[en], t.src[en]),
@@ -353,11 +374,11 @@ class _QuasiStatic:
         # rule takes the edge nearest G).
         miss = np.flatnonzero(~self.stable & (t.nearest >= 0))
         rest = TWO_PI - t.span_width[miss]
-        end = np.mod(t.span_start[miss] + t.span_width[miss], TWO_PI)
+        end = _turn(t.span_start[miss] + t.span_width[miss])
         near = t.nearest[miss]
         blocks = [self.edges["exit"] + (np.full(len(ex), -1.0),), self.edges["entry"] + (np.full(len(en), 1.0),)]
         for off in (0.0, 0.5):
-            blocks.append((np.mod(end + off * rest, TWO_PI), 0.5 * rest, np.zeros(len(miss)), np.zeros(len(miss)),
+            blocks.append((_turn(end + off * rest), 0.5 * rest, np.zeros(len(miss)), np.zeros(len(miss)),
                            t.dst[near], t.unfold[near], miss, np.zeros(len(miss))))
         cols = [np.concatenate(c) for c in zip(*blocks)]
         order = np.argsort(cols[6], kind="stable")
@@ -369,7 +390,7 @@ class _QuasiStatic:
         self.sectors, self._sorted, self.table = {}, {}, {}
         for key, cols in (("now", self.now), *self.edges.items()):
             ptr = np.searchsorted(cols[6], np.arange(n + 1))
-            self.sectors[key] = (ptr[:-1], np.diff(ptr), np.mod(cols[0] - _SECTOR_MARGIN, TWO_PI),
+            self.sectors[key] = (ptr[:-1], np.diff(ptr), _turn(cols[0] - _SECTOR_MARGIN),
                                  cols[1] + 2 * _SECTOR_MARGIN)
             sign = cols[7] if key == "now" else np.zeros(len(cols[0]))
             self.table[key] = (np.array([cols[0], cols[1], cols[2], cols[3], cols[5], sign,
@@ -389,7 +410,7 @@ class _QuasiStatic:
             row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
         c, v = wide_start[row], wide_width[row]
         a, w = items.start[item], items.width[item]
-        meet = (np.mod(c - a, TWO_PI) < w) | (np.mod(a - c, TWO_PI) < v)
+        meet = (_turn(c - a) < w) | (_turn(a - c) < v)
         return item[meet], row[meet]
 
     def _near_pairs(self, items: _Items, key: str):
@@ -415,7 +436,7 @@ class _QuasiStatic:
         f, a, w = items.face, items.start, items.width
         span = widest[f] + w + 2 * _WINDOW_MARGIN
         whole = span >= TWO_PI  # the window goes round: every edge of the face
-        low = f * 2 * TWO_PI + np.mod(a - widest[f], TWO_PI) - _WINDOW_MARGIN
+        low = f * 2 * TWO_PI + _turn(a - widest[f]) - _WINDOW_MARGIN
         lo = np.searchsorted(keys, low, side="left")
         hi = np.where(whole, lo, np.searchsorted(keys, low + span, side="right"))
         lo = np.where(whole, 0, lo)
@@ -437,7 +458,7 @@ class _QuasiStatic:
         start, rel, size, gain, k, a, top = np.array([mine[0], rel, size, gain, k, a, mine[4]]).take(moves, axis=1)
         item, dst = item[moves], dst[moves]
         ints = items.i.take(item, axis=1)
-        crossed = _Items(np.array([np.mod(start + rel + gain, TWO_PI), size, k, np.mod(a + gain, TWO_PI), top]),
+        crossed = _Items(np.array([_turn(start + rel + gain), size, k, _turn(a + gain), top]),
                          np.array([ints[0], dst]),
                          np.concatenate([items.path.take(item, axis=0), ints[1][:, None]], axis=1))
         # Per item the gaps between its pieces in order along its arc, from 0 to its width:
@@ -454,7 +475,7 @@ class _QuasiStatic:
         keep = (gap > NEGLIGIBLE).nonzero()[0]
         o = owner[keep]
         f = items.f.take(o, axis=1)
-        f[0] = np.mod(f[0] + g0[keep], TWO_PI)
+        f[0] = _turn(f[0] + g0[keep])
         f[1] = gap[keep]
         return crossed, _Items(f, items.i.take(o, axis=1), items.path.take(o, axis=0))
 
@@ -475,7 +496,7 @@ class _QuasiStatic:
         always = sg == 0
         hs, hw = np.where(always, c, hs), np.where(always, v, hw)
         rel, size = _overlap(c, v, hs, hw)
-        return self._cut(items, item, mine, np.mod(c + rel, TWO_PI), size, dst[row], gain, k, a)
+        return self._cut(items, item, mine, _turn(c + rel), size, dst[row], gain, k, a)
 
     def _rising_rest(self, items: _Items) -> tuple:
         """At rest while the tilt rises to the top: tips across the exits the ray reaches
@@ -485,8 +506,8 @@ class _QuasiStatic:
         c, v, phi, tan_e, gain = floats.take(row, axis=1)[:5]
         mine = items.f.take(item, axis=1)
         beta = np.arccos(np.clip(tan_e / mine[4], 0.0, 1.0))
-        rel, size = _overlap(c, v, np.mod(phi - beta, TWO_PI), 2 * beta)
-        return self._cut(items, item, mine, np.mod(c + rel, TWO_PI), size, dst[row], gain, tan_e, phi)
+        rel, size = _overlap(c, v, _turn(phi - beta), 2 * beta)
+        return self._cut(items, item, mine, _turn(c + rel), size, dst[row], gain, tan_e, phi)
 
     def _falling_rest(self, items: _Items) -> tuple:
         """At rest while the tilt falls to 0, on unstable faces: rolls back across the
@@ -504,8 +525,8 @@ class _QuasiStatic:
         width = np.minimum(t.hi[first], beta) - lo
         total = width.copy()
         gain = t.unfold[first]
-        items = _Items.of(np.arange(len(first)), t.dst[first], np.mod(t.normal[first] + lo + gain, TWO_PI), width,
-                       t.tan_edge[first], np.mod(t.normal[first] + gain, TWO_PI), top, t.src[first][:, None])
+        items = _Items.of(np.arange(len(first)), t.dst[first], _turn(t.normal[first] + lo + gain), width,
+                       t.tan_edge[first], _turn(t.normal[first] + gain), top, t.src[first][:, None])
         outs = []
 
         def emit(origin, face, w):
