@@ -259,6 +259,40 @@ def _stepper(m, rows: bool):
     return step
 
 
+#: The most products ``_sparse_first`` makes between two looks at the metric (it starts
+#: with 4 and doubles: a chain that settles at once makes few).
+_BLOCK = 64
+
+
+def _sparse_first(m, v: np.ndarray, eps: float, rows: bool, idx, stop: int) -> tuple:
+    """``_first``'s one-product-at-a-time part for a sparse m: (the first n <= stop with
+    metric(v m^n) <= eps, v m^n), or (None, v m^stop).  The same products as ``_stepper``'s
+    (scipy's kernel into a zeroed row) and the same metric of each (``x[idx].sum()``'s
+    pairwise sum of the same contiguous values, or the maximum), but up to ``_BLOCK``
+    products go into the rows of one array and their metrics are taken together: a slow
+    chain makes thousands, and the per-product calls cost as much as the products."""
+    mt = m.T.tocsr() if rows else m.tocsr()
+    size, indptr, indices, data = mt.shape[0], mt.indptr, mt.indices, mt.data
+    done, count = 0, 4
+    while done < stop:
+        count = min(2 * count, _BLOCK, stop - done) if done else min(count, stop)
+        block = np.zeros((count, size))
+        for j in range(count):
+            _csr_matvec(size, size, indptr, indices, data, v, block[j])
+            v = block[j]
+        if not rows:
+            metric = np.maximum.reduce(block, axis=1)
+        elif idx is None:
+            metric = np.add.reduce(block, axis=1)
+        else:
+            metric = np.add.reduce(block.take(idx, axis=1), axis=1)
+        hit = np.flatnonzero(metric <= eps)
+        if len(hit):
+            return done + int(hit[0]) + 1, block[hit[0]].copy()
+        done += count
+    return None, v.copy()
+
+
 def _solve(qm) -> np.ndarray:
     """(I - Q)^-1 1: the expected wobbles to settle from each transient state."""
     k = qm.shape[0]
@@ -283,13 +317,18 @@ def _first(m, v: np.ndarray, eps: float, rows: bool, mask=None, cap: int | None 
         metric, mul = np.maximum.reduce, lambda x, a: a @ x
     if metric(v) <= eps:
         return 0, v
-    step = _stepper(m, rows)
     stop = SQUARE_FROM if isinstance(m, np.ndarray) else SPARSE_ITERATE
     if cap is not None:
         stop = min(stop, cap)
-    for n in range(1, stop + 1):
-        v = step(v)
-        if metric(v) <= eps:
+    if isinstance(m, np.ndarray) or _csr_matvec is None:
+        step = _stepper(m, rows)
+        for n in range(1, stop + 1):
+            v = step(v)
+            if metric(v) <= eps:
+                return n, v
+    else:
+        n, v = _sparse_first(m, v, eps, rows, None if mask is None else np.flatnonzero(mask), stop)
+        if n is not None:
             return n, v
     if cap is not None and stop == cap:
         return cap, None

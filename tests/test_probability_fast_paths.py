@@ -5,6 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from scipy.sparse import csr_matrix
+
+from analyzer import markov
 from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn
 
 
@@ -29,3 +32,46 @@ def test_turn_is_numpys_mod(seed):
         with np.errstate(invalid="ignore"):  # (the infinities)
             want, got = np.mod(v, TWO_PI), _turn(v)
         assert np.array_equal(_bits(got), _bits(want))
+
+
+def _metrics_one_at_a_time(m, v, rows, mask, stop):
+    """``markov._first``'s products one at a time, each metric on its own (the general
+    form ``_sparse_first`` batches): the vectors and their metrics, n = 1..stop."""
+    step = markov._stepper(m, rows)
+    idx = None if mask is None else np.flatnonzero(mask)
+    out = []
+    for _ in range(stop):
+        v = step(v)
+        out.append((v, np.maximum.reduce(v) if not rows else np.add.reduce(v if idx is None else v.take(idx))))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_sparse_first_makes_the_same_products(seed):
+    """Random sparse chains with a slowly leaking transient block, every metric, eps at a
+    metric's exact value and just below it (so that a metric off by one unit in the last
+    place would stop elsewhere), inside a block, at its ends, and never: the same n and
+    the same bits of v."""
+    rng = np.random.default_rng(seed)
+    n = 300 + 97 * seed
+    dense = np.where(rng.random((n, n)) < 8 / n, rng.random((n, n)), 0.0)
+    dense[np.arange(n), np.arange(n)] += 40 * rng.random(n)
+    dense /= dense.sum(axis=1)[:, None]
+    transient = rng.random(n) < 0.8
+    dense[np.ix_(~transient, transient)] = 0.0  # the others closed
+    dense[~transient] /= dense[~transient].sum(axis=1)[:, None]
+    m = csr_matrix(dense)
+    q = csr_matrix(dense[np.ix_(transient, transient)])
+    start = rng.random(n)
+    start /= start.sum()
+    stop = 300
+    for mat, v, rows, mask in [(m, start, True, transient), (m, start, True, None), (q, np.ones(q.shape[0]), False, None)]:
+        path = _metrics_one_at_a_time(mat, v, rows, mask, stop)
+        for at in (0, 2, 3, 4, 11, 12, 13, 59, 60, 61, 123, 187, 188, 251, 299):
+            for eps in (path[at][1], np.nextafter(path[at][1], -np.inf)):
+                for cap in (stop, 100, 1):
+                    want = next(((k + 1, x) for k, (x, metric) in enumerate(path[:cap]) if metric <= eps),
+                                (None, path[cap - 1][0]))
+                    got = markov._sparse_first(mat, v, eps, rows, None if mask is None else np.flatnonzero(mask), cap)
+                    assert got[0] == want[0]
+                    assert np.array_equal(_bits(got[1]), _bits(want[1]))
