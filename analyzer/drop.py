@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frozen import ReadOnlyArrays
-from .gaussmap import ROLL, GaussMap, gauss_map, settle_map
+from .gaussmap import ROLL, GaussMap, first_least, gauss_map, settle_map
 from .hull import Faces
 from .vectors import cross
 
@@ -159,7 +159,7 @@ def _crossed_pieces(gm: GaussMap, settle: np.ndarray) -> tuple:
 
     dist = np.linalg.norm(gm.vertices - gm.com, axis=1)
     near = np.unique(owner[entry_t])
-    near = near[np.lexsort((near, dist[near]))]
+    near = near[np.argsort(dist[near], kind="stable")]  # (ties: np.unique's ascending ids)
     for a in near.tolist():
         f = region_fate_l[a]
         for e in exit_l[exit_ptr[a]:exit_ptr[a + 1]]:
@@ -291,6 +291,5 @@ def _topple(faces: Faces, com, stable) -> np.ndarray:
     a, b = np.where(flip[:, None], b, a), np.where(flip[:, None], a, b)
     inside = (turn(a - c, foot - c) >= 0) & (turn(foot - c, b - c) >= 0)
     beyond = -turn(b - a, foot - a)  # positive: the foot lies beyond the edge's line
-    order = np.lexsort((-beyond, ~inside, face))
-    pick = order[np.searchsorted(face[order], np.arange(n))]
+    pick = first_least(face, n, ~inside, -beyond)
     return np.where(stable, np.arange(n), other[pick])

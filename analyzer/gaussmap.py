@@ -285,8 +285,7 @@ def settle_map(faces: Faces, gm: GaussMap, stable: np.ndarray) -> np.ndarray:
     foot = gm.com + gm.height[face, None] * faces.normals[face]
     t = np.einsum("ij,ij->i", foot - a, d) / np.einsum("ij,ij->i", d, d)
     dist = np.linalg.norm(a + np.clip(t, 0.0, 1.0)[:, None] * d - foot, axis=1)
-    order = np.lexsort((edge, dist, face))
-    first = order[np.searchsorted(face[order], np.arange(n))]
+    first = first_least(face, n, dist, edge)
     nxt = np.where(gm.edge_faces[edge[first], 0] == np.arange(n), gm.edge_faces[edge[first], 1],
                    gm.edge_faces[edge[first], 0])
     nxt = np.where(stable, np.arange(n), nxt)
@@ -310,3 +309,43 @@ def drop_points(gm: GaussMap, settle: np.ndarray, u: np.ndarray) -> np.ndarray:
     roll to: the flow traced from each (for sampling checks; the basins are exact)."""
     u = np.asarray(u, dtype=np.float64)
     return settle[gm.ends(np.argmax(u @ gm.vertices.T, axis=1), u)]
+
+
+# ------------------------------------------------------------------ orders without lexsort
+# The geometry of the hull's edges (here, in drop.py and in wobble.py) picks, per face, its
+# edge row least by a few keys, and orders rows by (face, face) pairs.  np.lexsort does
+# both, but its stable passes over float keys cost a millisecond at a few thousand rows;
+# these give its answers with one int64 sort and a few reductions.
+def stable_order(keys) -> np.ndarray:
+    """``np.argsort(keys, kind="stable")`` of integer keys, by one ``np.sort`` of the keys
+    with their positions packed into the low bits (numpy sorts int64 many times faster
+    than it argsorts them stably); keys too large to pack, or negative, take argsort."""
+    keys = np.asarray(keys, dtype=np.int64)
+    shift = max(len(keys) - 1, 1).bit_length()
+    if not len(keys) or int(keys.min()) < 0 or int(keys.max()) >= 1 << (62 - shift):
+        return np.argsort(keys, kind="stable")
+    return np.sort((keys << shift) | np.arange(len(keys))) & ((1 << shift) - 1)
+
+
+def first_least(group, n: int, *keys) -> np.ndarray:
+    """(n,) per group g (``group``: (m,) ints in [0, n)) the row of g least by ``keys``
+    ((m,) arrays compared in turn, the first key first; NaN after every number, as sorts
+    place it), ties to the lowest row: the row ``np.lexsort((*reversed(keys), group))``
+    puts first in g's run; -1 for a group without rows."""
+    order = stable_order(group)
+    g = np.asarray(group, dtype=np.int64)[order]
+    count = np.bincount(g, minlength=n)
+    have = np.flatnonzero(count)
+    starts = (np.cumsum(count) - count)[have]
+    rank = np.cumsum(count > 0) - 1
+    cand = np.ones(len(g), dtype=bool)
+    for key in keys:
+        k = np.asarray(key)[order].astype(np.float64)
+        # The least among the rows still in the running (fmin passes over the NaN of the
+        # others; a group whose rows in the running are all NaN keeps them all).
+        least = np.fmin.reduceat(np.where(cand, k, np.nan), starts)[rank[g]]
+        cand &= (k == least) | (np.isnan(k) & np.isnan(least))
+    first = np.flatnonzero(cand)
+    out = np.full(n, -1, dtype=np.int64)
+    out[have] = order[first[np.searchsorted(g[first], have)]]
+    return out

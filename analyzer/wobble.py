@@ -44,6 +44,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 from .frozen import ReadOnlyArrays
+from .gaussmap import first_least, stable_order
 from .hull import Faces
 from .vectors import cross
 
@@ -161,8 +162,8 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     # Unfolding keeps a direction's angle to the edge: the gain is the edge's angle in dst's
     # frame less its angle in src's.
     unfold = angle(along, dst) - angle(along, src)
-    order = np.lexsort((dst, src))
     n = faces.n
+    order = stable_order(src.astype(np.int64) * n + dst)
     # The span of an unstable face: its entry sectors are contiguous, so it runs from the
     # sector no other one ends at, over their total width.
     span_start, span_width = _spans(n, src, entry, _turn(at_second), _turn(at_first - at_second))
@@ -172,8 +173,7 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     rank[order] = np.arange(len(order))
     # Nearest segment; where two tie (the nearest point is their corner), the one whose line
     # the foot lies farther beyond.
-    by_dist = np.lexsort((s, np.round(seg / (1e-12 * faces.size)), src))
-    first_row = by_dist[np.searchsorted(src[by_dist], np.arange(n))]
+    first_row = first_least(src, n, np.round(seg / (1e-12 * faces.size)), s)
     nearest = np.where(stable, -1, rank[first_row])
     return Tips(src=src[order], dst=dst[order], exit=exit_[order], lo=lo[order], hi=hi[order],
                 tan_edge=tan_edge[order], normal=normal[order], entry=entry[order],
@@ -189,7 +189,7 @@ def _spans(n: int, src: np.ndarray, entry: np.ndarray, in_start: np.ndarray, in_
     src == f, entry) the one whose start is farthest from every sector's end (the first
     such row), and their total width; 0 where a face has none.  All faces at once."""
     rows = np.flatnonzero(entry)
-    rows = rows[np.argsort(src[rows], kind="stable")]  # by face, each face's rows ascending
+    rows = rows[stable_order(src[rows])]  # by face, each face's rows ascending
     face = src[rows]
     count = np.bincount(face, minlength=n)
     first = np.cumsum(count) - count
@@ -200,9 +200,8 @@ def _spans(n: int, src: np.ndarray, entry: np.ndarray, in_start: np.ndarray, in_
     ends = _turn(in_start[rows] + in_width[rows])
     gap = np.abs(_turn(in_start[rows][a] - ends[b] + math.pi) - math.pi)
     gap = np.minimum.reduceat(gap, np.cumsum(size) - size) if len(gap) else gap
-    # The first row of largest gap per face: sort by (face, -gap, row).
-    best = np.lexsort((np.arange(len(rows)), -gap, face))
-    lead = best[np.searchsorted(face[best], np.flatnonzero(count))]
+    # The first row of largest gap per face.
+    lead = first_least(face, n, -gap)[np.flatnonzero(count)]
     span_start, span_width = np.zeros(n), np.zeros(n)
     span_start[face[lead]] = in_start[rows[lead]]
     # Summed as ``ndarray.sum`` does (pairwise from 8 terms on: such faces one at a time).
@@ -445,7 +444,7 @@ class _QuasiStatic:
         at = np.arange(len(item)) - np.repeat(np.cumsum(size) - size, size)
         row = np.where(whole[item], first[f][item] + at, rows[np.minimum(lo[item] + at, len(rows) - 1)])
         mine = row_face[row] == f[item]  # (a window's margin can reach a neighbouring face's run)
-        order = np.lexsort((row[mine], item[mine]))
+        order = stable_order(item[mine] * len(row_face) + row[mine])
         return item[mine][order], row[mine][order]
 
     def _cut(self, items: _Items, item, mine, c, v, dst, gain, k, a) -> tuple:

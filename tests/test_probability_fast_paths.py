@@ -8,6 +8,7 @@ import pytest
 from scipy.sparse import csr_matrix
 
 from analyzer import markov
+from analyzer.gaussmap import first_least, stable_order
 from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn
 
 
@@ -75,3 +76,26 @@ def test_sparse_first_makes_the_same_products(seed):
                     got = markov._sparse_first(mat, v, eps, rows, None if mask is None else np.flatnonzero(mask), cap)
                     assert got[0] == want[0]
                     assert np.array_equal(_bits(got[1]), _bits(want[1]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_first_least_and_stable_order_are_lexsorts(seed):
+    """Groups with ties on every key (small integer-valued floats, +-0), NaN, bool and
+    integer keys, groups without rows, and keys too large to pack."""
+    rng = np.random.default_rng(seed)
+    m, n = 40 + 400 * seed, 7 + 30 * seed
+    group = rng.integers(0, n, m)
+    group[group == 3] = 4  # group 3 has no rows
+    a = rng.integers(-2, 3, m).astype(float)
+    a[rng.random(m) < 0.1] = -0.0
+    b = np.where(rng.random(m) < 0.05, np.nan, rng.integers(0, 4, m) * 0.5)
+    c = rng.random(m) < 0.5
+    d = rng.integers(0, 3, m)
+    for keys in ((a,), (a, b), (b, a), (c, a, d), (d, c), (np.full(m, np.nan), a)):
+        order = np.lexsort(tuple(reversed(keys)) + (group,))
+        want = np.full(n, -1)
+        have = np.unique(group)
+        want[have] = order[np.searchsorted(group[order], have)]
+        assert np.array_equal(first_least(group, n, *keys), want)
+    for keys in (group, group * n + d, np.zeros(m, dtype=np.int64), group + (1 << 60), -group):
+        assert np.array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
