@@ -315,14 +315,19 @@ def drop_points(gm: GaussMap, settle: np.ndarray, u: np.ndarray) -> np.ndarray:
 # The geometry of the hull's edges (here, in drop.py and in wobble.py) picks, per face, its
 # edge row least by a few keys, and orders rows by (face, face) pairs.  np.lexsort does
 # both, but its stable passes over float keys cost a millisecond at a few thousand rows;
-# these give its answers with one int64 sort and a few reductions.
+# these give its answers with one int64 sort and a few reductions (on fewer rows than
+# _PACKED_FROM numpy's own sorts are the quicker: they are used there).
+_PACKED_FROM = 2048
+
+
 def stable_order(keys) -> np.ndarray:
     """``np.argsort(keys, kind="stable")`` of integer keys, by one ``np.sort`` of the keys
     with their positions packed into the low bits (numpy sorts int64 many times faster
-    than it argsorts them stably); keys too large to pack, or negative, take argsort."""
+    than it argsorts them stably); few keys, keys too large to pack, or negative ones
+    take argsort."""
     keys = np.asarray(keys, dtype=np.int64)
     shift = max(len(keys) - 1, 1).bit_length()
-    if not len(keys) or int(keys.min()) < 0 or int(keys.max()) >= 1 << (62 - shift):
+    if len(keys) < _PACKED_FROM or int(keys.min()) < 0 or int(keys.max()) >= 1 << (62 - shift):
         return np.argsort(keys, kind="stable")
     return np.sort((keys << shift) | np.arange(len(keys))) & ((1 << shift) - 1)
 
@@ -332,8 +337,16 @@ def first_least(group, n: int, *keys) -> np.ndarray:
     ((m,) arrays compared in turn, the first key first; NaN after every number, as sorts
     place it), ties to the lowest row: the row ``np.lexsort((*reversed(keys), group))``
     puts first in g's run; -1 for a group without rows."""
+    group = np.asarray(group, dtype=np.int64)
+    out = np.full(n, -1, dtype=np.int64)
+    if len(group) < _PACKED_FROM:
+        order = np.lexsort(tuple(reversed(keys)) + (group,))
+        g = group[order]
+        lead = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]])) if len(g) else g
+        out[g[lead]] = order[lead]
+        return out
     order = stable_order(group)
-    g = np.asarray(group, dtype=np.int64)[order]
+    g = group[order]
     count = np.bincount(g, minlength=n)
     have = np.flatnonzero(count)
     starts = (np.cumsum(count) - count)[have]
@@ -346,6 +359,5 @@ def first_least(group, n: int, *keys) -> np.ndarray:
         least = np.fmin.reduceat(np.where(cand, k, np.nan), starts)[rank[g]]
         cand &= (k == least) | (np.isnan(k) & np.isnan(least))
     first = np.flatnonzero(cand)
-    out = np.full(n, -1, dtype=np.int64)
     out[have] = order[first[np.searchsorted(g[first], have)]]
     return out

@@ -364,6 +364,18 @@ def _closure(label: np.ndarray, own: list, src, dst) -> list:
     key = unique_keys(a[a != b] * n_comp + b[a != b])
     ptr = np.searchsorted(key // n_comp, np.arange(n_comp + 1)).tolist()
     succ = (key % n_comp).tolist()
+    label = np.asarray(label).tolist()
+    if not len(key) or bool(np.all(key % n_comp < key // n_comp)):
+        # Every component's successors numbered before it (scipy numbers the strong
+        # components in the order its search completes them, which is this order): one
+        # pass in that order, over the components that have successors.
+        done = own.copy()
+        for c in unique_keys(key // n_comp).tolist():
+            acc = done[c]
+            for y in succ[ptr[c]:ptr[c + 1]]:
+                acc |= done[y]
+            done[c] = acc
+        return [done[c] for c in label]
     done = [None] * n_comp
     for c in range(n_comp):
         stack = [c]
@@ -382,7 +394,7 @@ def _closure(label: np.ndarray, own: list, src, dst) -> list:
                 acc |= done[y]
             done[x] = acc
             stack.pop()
-    return [done[c] for c in label.tolist()]
+    return [done[c] for c in label]
 
 
 def _absorbing(chain: markov.Chain) -> dict:

@@ -58,7 +58,7 @@ TWO_PI = 2 * math.pi
 
 #: Arrays at least this long get ``_turn``'s quick path (below, its extra steps cost more
 #: than numpy's mod).
-_TURN_QUICK = 256
+_TURN_QUICK = 1024
 
 
 def _turn(x) -> np.ndarray:

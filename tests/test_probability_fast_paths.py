@@ -8,7 +8,9 @@ import pytest
 from scipy.sparse import csr_matrix
 
 from analyzer import markov
+from analyzer.digraph import strong_components
 from analyzer.gaussmap import first_least, stable_order
+from analyzer.probability import _closure, _reach_bits
 from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn
 
 
@@ -81,9 +83,10 @@ def test_sparse_first_makes_the_same_products(seed):
 @pytest.mark.parametrize("seed", range(6))
 def test_first_least_and_stable_order_are_lexsorts(seed):
     """Groups with ties on every key (small integer-valued floats, +-0), NaN, bool and
-    integer keys, groups without rows, and keys too large to pack."""
+    integer keys, groups without rows, and keys too large to pack; below and above the
+    rows from which the packed sort is used."""
     rng = np.random.default_rng(seed)
-    m, n = 40 + 400 * seed, 7 + 30 * seed
+    m, n = 40 + 1200 * seed, 7 + 30 * seed
     group = rng.integers(0, n, m)
     group[group == 3] = 4  # group 3 has no rows
     a = rng.integers(-2, 3, m).astype(float)
@@ -99,3 +102,42 @@ def test_first_least_and_stable_order_are_lexsorts(seed):
         assert np.array_equal(first_least(group, n, *keys), want)
     for keys in (group, group * n + d, np.zeros(m, dtype=np.int64), group + (1 << 60), -group):
         assert np.array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_closure_in_scipys_order_is_the_depth_first_one(seed):
+    """Random digraphs with cycles and long chains: the one pass ``_closure`` makes when
+    every component's successors are numbered before it (scipy's strong components) and
+    its depth-first search (the same components numbered at random) give the same sets."""
+    rng = np.random.default_rng(seed)
+    n = 30 + 150 * seed
+    src = np.concatenate([rng.integers(0, n, 2 * n), np.arange(n - 1)])
+    dst = np.concatenate([rng.integers(0, n, 2 * n) // (1 + seed), np.arange(1, n)])
+    keep = rng.random(len(src)) < 0.5
+    src, dst = src[keep], dst[keep]
+    n_comp, label = strong_components(n, src, dst)
+    key = np.unique(label[src].astype(np.int64) * n_comp + label[dst])
+    a, b = key // n_comp, key % n_comp
+    assert np.all(b[a != b] < a[a != b])  # scipy's order: the one pass is taken
+    own = [0] * n_comp
+    for v, c in enumerate(label.tolist()):
+        own[c] |= 1 << v
+    shuffle = rng.permutation(n_comp)
+    assert np.any(shuffle[b[a != b]] > shuffle[a[a != b]])  # the depth-first search is taken
+    mixed = [0] * n_comp
+    for c in range(n_comp):
+        mixed[shuffle[c]] = own[c]
+    want = _closure(shuffle[label], mixed, src, dst)
+    assert _closure(label, own, src, dst) == want
+    assert _reach_bits(n, src, dst) == want
+    assert want == [sum(1 << int(u) for u in np.flatnonzero(reach_row)) for reach_row in _reach_naive(n, src, dst)]
+
+
+def _reach_naive(n, src, dst):
+    r = np.eye(n, dtype=bool)
+    r[src, dst] = True
+    while True:  # squared until no path adds a vertex
+        more = r | (r.astype(np.float64) @ r.astype(np.float64) > 0)
+        if np.array_equal(more, r):
+            return r
+        r = more
