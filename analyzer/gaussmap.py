@@ -103,7 +103,10 @@ class GaussMap(ReadOnlyArrays):
         # Each corner's next one round its ring, and the side from the one to the other.
         nxt = np.arange(len(self.ring_face)) + 1
         nxt[ptr[1:] - 1] = ptr[:-1]
-        sides = self.ring_x[nxt] - self.ring_x
+        # The corners' and sides' two coordinates as contiguous columns (a round reads them
+        # per line and side).
+        x0, x1 = self.ring_x[:, 0].copy(), self.ring_x[:, 1].copy()
+        d0, d1 = x0[nxt] - x0, x1[nxt] - x1
         # The lines that reach a ROLL edge, their edges and points: resolved together at the end.
         rolled, roll_e, roll_u = [], [], []
         for _ in range(len(self.apex) + 1):
@@ -112,19 +115,19 @@ class GaussMap(ReadOnlyArrays):
             r, x = a[live], u[live]
             w, e1, e2 = self.apex[r], self.e1[r], self.e2[r]
             z = np.einsum("ij,ij->i", x, w)
-            p = np.stack([np.einsum("ij,ij->i", x, e1), np.einsum("ij,ij->i", x, e2)], axis=1) / z[:, None]
+            p0, p1 = np.einsum("ij,ij->i", x, e1) / z, np.einsum("ij,ij->i", x, e2) / z
             # Every side of every line's region: where the ray p + t p meets it, p + t p = c0 + s (c1 - c0).
             count = ptr[r + 1] - ptr[r]
-            line = np.repeat(np.arange(len(live)), count)
-            first = np.cumsum(count) - count
-            c0 = np.arange(len(line)) + np.repeat(ptr[r] - first, count)
-            xa, d = self.ring_x[c0], sides[c0]
-            q = p[line]
-            det = -q[:, 0] * d[:, 1] + q[:, 1] * d[:, 0]
-            rhs = xa - q
+            line = np.arange(len(live)).repeat(count)
+            first = count.cumsum() - count
+            c0 = np.arange(len(line)) + (ptr[r] - first).repeat(count)
+            xa0, xa1, da, db = x0[c0], x1[c0], d0[c0], d1[c0]
+            q0, q1 = p0[line], p1[line]
+            det = -q0 * db + q1 * da
+            rhs0, rhs1 = xa0 - q0, xa1 - q1
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = (-rhs[:, 0] * d[:, 1] + rhs[:, 1] * d[:, 0]) / det
-                s = (q[:, 0] * rhs[:, 1] - q[:, 1] * rhs[:, 0]) / det
+                t = (-rhs0 * db + rhs1 * da) / det
+                s = (q0 * rhs1 - q1 * rhs0) / det
             ok = (det != 0) & (s >= -1e-9) & (s <= 1 + 1e-9)
             t = np.where(ok, t, -np.inf)
             # The side with the largest t (a ray starting on the boundary meets it at t = 0),
@@ -139,8 +142,8 @@ class GaussMap(ReadOnlyArrays):
             hit = corner_a | corner_b
             out[live[corner_a]] = self.ring_face[c0[best[corner_a]]]
             out[live[corner_b]] = self.ring_face[nxt[c0[best[corner_b]]]]
-            pt = xa[best] + along[:, None] * d[best]
-            nu = w + pt[:, :1] * e1 + pt[:, 1:] * e2
+            pt0, pt1 = xa0[best] + along * da[best], xa1[best] + along * db[best]
+            nu = w + pt0[:, None] * e1 + pt1[:, None] * e2
             nu /= np.linalg.norm(nu, axis=1)[:, None]
             e = self.ring_edge[c0[best]]
             kind = self.kind[e]

@@ -318,13 +318,16 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
     src, dst, lv = transitions.src, transitions.dst, np.asarray(level_of)
     outside, differs = [], []
     flat = _reach_bits(n, src[lv == 0], dst[lv == 0])
-    for f in np.flatnonzero(~stable).tolist():
+    unstable = np.flatnonzero(~stable).tolist()
+    faces_of: dict = {}  # bitset -> its faces (the unstable faces reach few distinct sets)
+    for f, to in zip(unstable, np.asarray(settle)[unstable].tolist()):
         graph = flat[f] & resting
-        to = int(settle[f])
         if not flat[f] >> to & 1:
             outside.append((0, f, to))
         if graph != 1 << to:
-            differs.append((0, f, tuple(from_bits(graph)), (to,)))
+            if graph not in faces_of:
+                faces_of[graph] = tuple(from_bits(graph))
+            differs.append((0, f, faces_of[graph], (to,)))
     # The level of each move's first tip (src, tip), looked up among the transitions
     # (src, dst), each ordered pair once.
     key = src.astype(np.int64) * n + dst
