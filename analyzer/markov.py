@@ -75,12 +75,15 @@ class Chain:
     idx:   the states' face ids; sub: the chain among them (dense up to DENSE states).
     label: (len(idx),) strongly connected component of each state (support of sub).
     rec:   (len(idx),) whether each lies in a closed communicating class.
-    rows, cols: sub's support (the edges of its graph)."""
+    rows, cols: sub's support (the edges of its graph).
 
-    def __init__(self, p, states: np.ndarray):
-        self.n = p.shape[0]
+    ``block``: the chain among the states already, as ``_sub`` makes it (then p may be
+    None: a caller that can make the block without the n x n kernel)."""
+
+    def __init__(self, p, states: np.ndarray, block=None):
+        self.n = len(states) if p is None else p.shape[0]
         self.idx = np.flatnonzero(states)
-        self.sub = _sub(p, self.idx)
+        self.sub = _sub(p, self.idx) if block is None else block
         self.rows, self.cols, data = _support(self.sub)
         self.label, self.rec = _recurrent(len(self.idx), self.rows, self.cols, data)
         self._block = self._solved = self._steppers = None

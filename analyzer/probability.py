@@ -40,7 +40,7 @@ from .frozen import ReadOnlyArrays
 from .hull import Faces
 from .spectrum import Spectrum, choose_tilt, tilt_candidates, with_tilts
 from .sweep import ROLLS_AWAY, Samples, sample_wobbles, wobble_kernels
-from .wobble import kernel_from, kernel_of, moves_at, tilted_landing, tips
+from .wobble import DENSE_KERNEL, kernel_from, kernel_of, moves_at, stable_block, tilted_landing, tips
 from .wobbles import WobbleGraphs
 
 
@@ -133,7 +133,8 @@ class Wobbling:
         self._setup(faces, transitions, com, feeder)
         self.tips = tips(faces, com, self.stable)
         self.landing = tilted_landing(self.settle)
-        # self.made: tilt -> (Moves, kernel, its chain among the stable faces)
+        # self.made: tilt -> (Moves, kernel, its chain among the stable faces); a dense
+        # kernel is made when first asked for (``kernel``): the odds need only its chain.
 
     def _setup(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder) -> None:
         """What either model's wobbles start from: the drop model and no kernel yet."""
@@ -155,8 +156,19 @@ class Wobbling:
     def _make(self, tilts) -> None:
         new = sorted(set(tilts) - set(self.made))
         for tilt, m in zip(new, moves_at(self.tips, new, self.landing)):
+            if len(self.stable) <= DENSE_KERNEL:
+                self.made[tilt] = (m, None, markov.Chain(None, self.stable, stable_block(m, self.stable)))
+            else:
+                p = kernel_of(m, self.stable, self.settle)
+                self.made[tilt] = (m, p, markov.Chain(p, self.stable))
+
+    def kernel(self, tilt: float):
+        """The kernel at ``tilt`` (one already made: ``_make``), dense or CSR."""
+        m, p, chain = self.made[tilt]
+        if p is None:
             p = kernel_of(m, self.stable, self.settle)
-            self.made[tilt] = (m, p, markov.Chain(p, self.stable))
+            self.made[tilt] = (m, p, chain)
+        return p
 
     def tilts(self, spectrum: Spectrum, hierarchy: ClassHierarchy, strategies) -> Spectrum:
         """The spectrum with the tilt of every action the ``strategies`` use chosen by
@@ -203,11 +215,11 @@ class Wobbling:
             if actions not in memo:
                 before = odds(actions[:-1])
                 k = actions[-1]
-                _, p, chain = self.made[tilt_of[k]]
+                chain = self.made[tilt_of[k]][2]
                 s = chain.settling(before.final, q, at_least=1)
                 if s.repetitions is None:
                     # Never settled in practice: the distribution after LIMIT wobbles.
-                    reps, after = None, markov.after(p, before.final, markov.LIMIT)
+                    reps, after = None, markov.after(self.kernel(tilt_of[k]), before.final, markov.LIMIT)
                 else:
                     reps, after = max(1, s.repetitions), s.after
                 step = StepOdds(action=k, tilt=tilt_of[k], repetitions=reps, expected_wobbles=s.expected,
@@ -444,7 +456,7 @@ def kernel_at(plan, tilt: float):
     if wobbling is None:
         wobbling = WOBBLINGS[plan] = plan_wobbling(plan)
     wobbling._make([tilt])
-    return wobbling.made[tilt][1]
+    return wobbling.kernel(tilt)
 
 
 def plan_wobbling(plan) -> Wobbling:

@@ -667,6 +667,19 @@ def kernel_of(m: Moves, stable: np.ndarray, settle: np.ndarray):
                        np.concatenate([m.p, m.stay[rest]]), settle)
 
 
+def stable_block(m: Moves, stable: np.ndarray) -> np.ndarray:
+    """``kernel_of``'s dense kernel among the stable faces (``markov.Chain``'s block):
+    its rows and columns of the stable faces in face order, the same sums in the same
+    order, without the n x n array (which only the kernel's own users need)."""
+    rest = np.flatnonzero(stable)
+    at = np.zeros(len(stable), dtype=np.int64)
+    at[rest] = np.arange(len(rest))
+    k = np.zeros((len(rest), len(rest)))
+    np.add.at(k, (at[np.concatenate([m.src, rest])], at[np.concatenate([m.face, rest])]),
+              np.concatenate([m.p, m.stay[rest]]))
+    return k
+
+
 def kernel_from(rows, cols, vals, settle: np.ndarray):
     """The n x n kernel with entries (rows, cols) += vals on the stable faces, a face that
     is not stable taking the row of ``settle[face]`` (n = len(settle)): dense for up to

@@ -1,17 +1,20 @@
 """The probability block's quick paths (issue 14's speed target) against the general forms
 they stand in for: equal bit for bit, since every part document must stay byte-identical."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from scipy.sparse import csr_matrix
 
-from analyzer import markov
+from analyzer import analyze_part, markov
 from analyzer.digraph import strong_components
 from analyzer.gaussmap import first_least, stable_order
-from analyzer.probability import _closure, _reach_bits
-from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn
+from analyzer.probability import Wobbling, _closure, _reach_bits
+from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn, kernel_of, moves_at, stable_block
+
+MESHES = Path(__file__).parent / "meshes"
 
 
 def _bits(a):
@@ -141,3 +144,19 @@ def _reach_naive(n, src, dst):
         if np.array_equal(more, r):
             return r
         r = more
+
+
+@pytest.mark.parametrize("name", ["angle_block.STL", "plate_holes.STL", "idler_riser.STL", "octagonal_pocket.stl", "round.stl"])
+def test_stable_block_is_the_kernels_block(name):
+    """The dense kernel's block among the stable faces, made without the kernel (what
+    ``Wobbling`` gives its chains), bit for bit, and the chains on either the same."""
+    plan = analyze_part(MESHES / name)
+    stable = np.asarray(plan.transitions.stable)
+    wobbling = Wobbling(plan.faces, plan.transitions, plan.com, plan.feeder)
+    idx = np.flatnonzero(stable)
+    for m in moves_at(wobbling.tips, [0.2, 0.5, 0.9, 1.3], wobbling.landing):
+        kern = kernel_of(m, stable, wobbling.settle)
+        block = stable_block(m, stable)
+        assert np.array_equal(_bits(block), _bits(kern[np.ix_(idx, idx)]))
+        a, b = markov.Chain(kern, stable), markov.Chain(None, stable, block)
+        assert np.array_equal(a.rec, b.rec) and np.array_equal(a.label, b.label) and a.n == b.n
