@@ -63,8 +63,8 @@ _TURN_QUICK = 1024
 
 def _turn(x) -> np.ndarray:
     """np.mod(x, TWO_PI), bit for bit, quicker on long arrays (numpy's float mod, fmod then
-    a sign fix, costs some 20 ns an element; the landing's rounds take it on hundreds of
-    thousands).  fmod is exact, so for x in [-2 pi, 4 pi) the result is x + 2 pi where
+    a sign fix, costs some 10 to 20 ns an element; the landing's rounds take it on hundreds
+    of thousands).  fmod is exact, so for x in [-2 pi, 4 pi) the result is x + 2 pi where
     x < 0 (the sign fix's one rounding), x - 2 pi where x >= 2 pi (exact) and x elsewhere;
     the other elements, and short arrays, take np.mod."""
     x = np.asarray(x, dtype=np.float64)
