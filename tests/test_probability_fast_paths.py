@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from scipy.sparse import csr_matrix
 
 from analyzer import analyze_part, markov
