@@ -103,7 +103,10 @@ class GaussMap(ReadOnlyArrays):
         # Each corner's next one round its ring, and the side from the one to the other.
         nxt = np.arange(len(self.ring_face)) + 1
         nxt[ptr[1:] - 1] = ptr[:-1]
-        sides = self.ring_x[nxt] - self.ring_x
+        # The corners' and sides' two coordinates as contiguous columns (a round reads them
+        # per line and side).
+        x0, x1 = self.ring_x[:, 0].copy(), self.ring_x[:, 1].copy()
+        d0, d1 = x0[nxt] - x0, x1[nxt] - x1
         # The lines that reach a ROLL edge, their edges and points: resolved together at the end.
         rolled, roll_e, roll_u = [], [], []
         for _ in range(len(self.apex) + 1):
@@ -112,19 +115,19 @@ class GaussMap(ReadOnlyArrays):
             r, x = a[live], u[live]
             w, e1, e2 = self.apex[r], self.e1[r], self.e2[r]
             z = np.einsum("ij,ij->i", x, w)
-            p = np.stack([np.einsum("ij,ij->i", x, e1), np.einsum("ij,ij->i", x, e2)], axis=1) / z[:, None]
+            p0, p1 = np.einsum("ij,ij->i", x, e1) / z, np.einsum("ij,ij->i", x, e2) / z
             # Every side of every line's region: where the ray p + t p meets it, p + t p = c0 + s (c1 - c0).
             count = ptr[r + 1] - ptr[r]
-            line = np.repeat(np.arange(len(live)), count)
-            first = np.cumsum(count) - count
-            c0 = np.arange(len(line)) + np.repeat(ptr[r] - first, count)
-            xa, d = self.ring_x[c0], sides[c0]
-            q = p[line]
-            det = -q[:, 0] * d[:, 1] + q[:, 1] * d[:, 0]
-            rhs = xa - q
+            line = np.arange(len(live)).repeat(count)
+            first = count.cumsum() - count
+            c0 = np.arange(len(line)) + (ptr[r] - first).repeat(count)
+            xa0, xa1, da, db = x0[c0], x1[c0], d0[c0], d1[c0]
+            q0, q1 = p0[line], p1[line]
+            det = -q0 * db + q1 * da
+            rhs0, rhs1 = xa0 - q0, xa1 - q1
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = (-rhs[:, 0] * d[:, 1] + rhs[:, 1] * d[:, 0]) / det
-                s = (q[:, 0] * rhs[:, 1] - q[:, 1] * rhs[:, 0]) / det
+                t = (-rhs0 * db + rhs1 * da) / det
+                s = (q0 * rhs1 - q1 * rhs0) / det
             ok = (det != 0) & (s >= -1e-9) & (s <= 1 + 1e-9)
             t = np.where(ok, t, -np.inf)
             # The side with the largest t (a ray starting on the boundary meets it at t = 0),
@@ -139,8 +142,8 @@ class GaussMap(ReadOnlyArrays):
             hit = corner_a | corner_b
             out[live[corner_a]] = self.ring_face[c0[best[corner_a]]]
             out[live[corner_b]] = self.ring_face[nxt[c0[best[corner_b]]]]
-            pt = xa[best] + along[:, None] * d[best]
-            nu = w + pt[:, :1] * e1 + pt[:, 1:] * e2
+            pt0, pt1 = xa0[best] + along * da[best], xa1[best] + along * db[best]
+            nu = w + pt0[:, None] * e1 + pt1[:, None] * e2
             nu /= np.linalg.norm(nu, axis=1)[:, None]
             e = self.ring_edge[c0[best]]
             kind = self.kind[e]
@@ -285,8 +288,7 @@ def settle_map(faces: Faces, gm: GaussMap, stable: np.ndarray) -> np.ndarray:
     foot = gm.com + gm.height[face, None] * faces.normals[face]
     t = np.einsum("ij,ij->i", foot - a, d) / np.einsum("ij,ij->i", d, d)
     dist = np.linalg.norm(a + np.clip(t, 0.0, 1.0)[:, None] * d - foot, axis=1)
-    order = np.lexsort((edge, dist, face))
-    first = order[np.searchsorted(face[order], np.arange(n))]
+    first = first_least(face, n, dist, edge)
     nxt = np.where(gm.edge_faces[edge[first], 0] == np.arange(n), gm.edge_faces[edge[first], 1],
                    gm.edge_faces[edge[first], 0])
     nxt = np.where(stable, np.arange(n), nxt)
@@ -310,3 +312,55 @@ def drop_points(gm: GaussMap, settle: np.ndarray, u: np.ndarray) -> np.ndarray:
     roll to: the flow traced from each (for sampling checks; the basins are exact)."""
     u = np.asarray(u, dtype=np.float64)
     return settle[gm.ends(np.argmax(u @ gm.vertices.T, axis=1), u)]
+
+
+# ------------------------------------------------------------------ orders without lexsort
+# The geometry of the hull's edges (here, in drop.py and in wobble.py) picks, per face, its
+# edge row least by a few keys, and orders rows by (face, face) pairs.  np.lexsort does
+# both, but its stable passes over float keys cost a millisecond at a few thousand rows;
+# these give its answers with one int64 sort and a few reductions (on fewer rows than
+# _PACKED_FROM numpy's own sorts are the quicker: they are used there).
+_PACKED_FROM = 2048
+
+
+def stable_order(keys) -> np.ndarray:
+    """``np.argsort(keys, kind="stable")`` of integer keys, by one ``np.sort`` of the keys
+    with their positions packed into the low bits (numpy sorts int64 many times faster
+    than it argsorts them stably); few keys, keys too large to pack, or negative ones
+    take argsort."""
+    keys = np.asarray(keys, dtype=np.int64)
+    shift = max(len(keys) - 1, 1).bit_length()
+    if len(keys) < _PACKED_FROM or int(keys.min()) < 0 or int(keys.max()) >= 1 << (62 - shift):
+        return np.argsort(keys, kind="stable")
+    return np.sort((keys << shift) | np.arange(len(keys))) & ((1 << shift) - 1)
+
+
+def first_least(group, n: int, *keys) -> np.ndarray:
+    """(n,) per group g (``group``: (m,) ints in [0, n)) the row of g least by ``keys``
+    ((m,) arrays compared in turn, the first key first; NaN after every number, as sorts
+    place it), ties to the lowest row: the row ``np.lexsort((*reversed(keys), group))``
+    puts first in g's run; -1 for a group without rows."""
+    group = np.asarray(group, dtype=np.int64)
+    out = np.full(n, -1, dtype=np.int64)
+    if len(group) < _PACKED_FROM:
+        order = np.lexsort(tuple(reversed(keys)) + (group,))
+        g = group[order]
+        lead = np.flatnonzero(np.concatenate([[True], g[1:] != g[:-1]])) if len(g) else g
+        out[g[lead]] = order[lead]
+        return out
+    order = stable_order(group)
+    g = group[order]
+    count = np.bincount(g, minlength=n)
+    have = np.flatnonzero(count)
+    starts = (np.cumsum(count) - count)[have]
+    rank = np.cumsum(count > 0) - 1
+    cand = np.ones(len(g), dtype=bool)
+    for key in keys:
+        k = np.asarray(key)[order].astype(np.float64)
+        # The least among the rows still in the running (fmin passes over the NaN of the
+        # others; a group whose rows in the running are all NaN keeps them all).
+        least = np.fmin.reduceat(np.where(cand, k, np.nan), starts)[rank[g]]
+        cand &= (k == least) | (np.isnan(k) & np.isnan(least))
+    first = np.flatnonzero(cand)
+    out[have] = order[first[np.searchsorted(g[first], have)]]
+    return out
