@@ -263,3 +263,17 @@ def test_tilt_scan_replays_the_middles_of_the_window(capsys):
     assert main(["simulate", str(DEMO / "misc" / "tetrahedron.stl"), "--wobbles", "1", "--scan", "2"]) == 0
     text = capsys.readouterr().out
     assert "tilt scan" in text and f"step 1 at {math.degrees(rows[1].tilt):.2f}°: ended as planned" in text
+
+
+def test_scan_grid_stays_inside_the_window():
+    """The middles of equal slices of the window, cut at the feeder's maximum tilt only
+    where that lies inside it: plate_holes.STL's recommended wobble needs 86.16-86.45 deg
+    on an 80 deg feeder (flagged tilt_too_steep), and its scan once ran 85.1, 83.1 and
+    81.0 deg, outside the window, by cutting the window above the maximum."""
+    from analyzer.simulate.run import scan_grid
+
+    r = math.radians
+    assert scan_grid((r(30), r(50)), 4, r(80)) == pytest.approx([r(32.5), r(37.5), r(42.5), r(47.5)])
+    assert scan_grid((r(70), r(90)), 2, r(80)) == pytest.approx([r(72.5), r(77.5)])  # cut at the feeder's 80
+    steep = scan_grid((r(86.16), r(86.45)), 3, r(80))
+    assert all(r(86.16) < t < r(86.45) for t in steep) and steep == sorted(steep)

@@ -39,16 +39,27 @@ def simulate_plan(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, *, wo
     return result
 
 
+def scan_grid(window: tuple, count: int, max_tilt: float) -> list:
+    """The tilts a scan replays for one step (radians): the middles of ``count`` equal
+    slices of its ``window``, cut at the feeder's ``max_tilt`` where that lies inside the
+    window (a plan that needs more than the feeder has, flagged tilt_too_steep, is scanned
+    over its whole window: it is what the replay replays)."""
+    lo, hi = window
+    if lo < max_tilt < hi:
+        hi = max_tilt
+    return [lo + (j + 0.5) * (hi - lo) / count for j in range(count)]
+
+
 def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_per_step: int, *,
                wobbles: int = 15, drops: int | None = None, seed: int = 0,
                settings: SimSettings = SETTINGS) -> tuple:
     """Where in each step's window the plan holds on the simulated table: for every step
     of the recommended strategy, ``tilts_per_step`` replays (the same starts and seed as
     ``simulate_plan``) with that step's tilt at the middles of as many equal slices of its
-    window (up to the feeder's steepest tilt).  The plan's own tilt has the model's largest
-    margin; the simulator may find that part of the window carries the part past faces the
-    model stops it on (validation/README.md: polytope A ends as planned from every start at
-    34-39 deg, from 5-10 of 11 at 41-46 deg).  () without a strategy."""
+    window (``scan_grid``).  The plan's own tilt has the model's largest margin; the
+    simulator may find that part of the window carries the part past faces the model stops
+    it on (validation/README.md: polytope A ends as planned from every start at 34-39 deg,
+    from 5-10 of 11 at 41-46 deg).  () without a strategy."""
     schedule = recommended_schedule(plan)
     if schedule is None:
         return ()
@@ -56,9 +67,7 @@ def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_pe
     top = math.radians(plan.feeder.max_tilt_deg)
     rows = []
     for i, step in enumerate(schedule.steps):
-        lo, hi = step.window[0], min(step.window[1], top)
-        for j in range(tilts_per_step):
-            tilt = lo + (j + 0.5) * (hi - lo) / tilts_per_step
+        for tilt in scan_grid(step.window, tilts_per_step, top):
             r = replay(table, schedule.with_tilt(i, tilt), part, wobbles=wobbles, drops=drops, seed=seed,
                        settings=settings)
             rows.append(ScanRow(step=i, tilt=tilt, success=r.n_success, starts=len(r.starts),
