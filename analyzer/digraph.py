@@ -8,6 +8,12 @@ graphs.  The matrix is in canonical form (each row's columns sorted, no repeats)
 the COO route's conversion makes, so the labels are the same too.  It must be: scipy 1.17
 reads a CSR matrix as given, and repeated columns in a row made its strong components
 loop forever or put vertices of different components together (tests/test_digraph.py).
+
+Strong components skip the matrix altogether when scipy has the routine its
+``connected_components`` hands the CSR arrays to (``_connected_components_directed``,
+there since scipy 0.11): building and checking a ``csr_array``, and validating it again,
+cost four times the search on the small graphs of a part (tests/test_fixed_cost_paths.py
+checks the two give the same labels).
 """
 from __future__ import annotations
 
@@ -15,11 +21,20 @@ import numpy as np
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 
+try:  # scipy's strong-components search on CSR arrays (what connected_components calls)
+    from scipy.sparse.csgraph._traversal import _connected_components_directed
+except ImportError:  # a scipy without it: through the public function
+    _connected_components_directed = None
+
 
 def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
     """(number of components, (n,) component label per vertex) of the digraph on
     vertices 0..n-1 with edges src[e] -> dst[e]."""
-    return connected_components(adjacency(n, src, dst), directed=True, connection="strong")
+    if _connected_components_directed is None:
+        return connected_components(adjacency(n, src, dst), directed=True, connection="strong")
+    indices, indptr = _csr_arrays(n, src, dst)
+    labels = np.empty(n, dtype=np.int32)  # connected_components' label type
+    return _connected_components_directed(indices, indptr, labels), labels
 
 
 def components(n: int, src, dst) -> tuple[int, np.ndarray]:
@@ -57,7 +72,14 @@ def unique_inverse(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def adjacency(n: int, src, dst) -> csr_array:
     """The adjacency matrix (float64 ones) in canonical form: edges sorted by (src, dst),
     each once; also what scipy's other graph searches read fastest."""
+    indices, indptr = _csr_arrays(n, src, dst)
+    return csr_array((np.ones(len(indices)), indices, indptr), shape=(n, n))
+
+
+def _csr_arrays(n: int, src, dst) -> tuple[np.ndarray, np.ndarray]:
+    """(indices, indptr), int32, of ``adjacency``'s matrix."""
     key = unique_keys(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
-    src, dst = np.divmod(key, n) if n else (key, key)
-    indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
-    return csr_array((np.ones(len(key)), dst.astype(np.int32), indptr), shape=(n, n))
+    row = key // n if n else key
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(np.bincount(row, minlength=n), out=indptr[1:])  # row starts: the keys are sorted
+    return (key - row * n).astype(np.int32), indptr

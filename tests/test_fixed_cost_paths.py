@@ -1,0 +1,39 @@
+"""Fast paths that cut a part's fixed per-call costs, each checked bit for bit against the
+general path it stands in for."""
+import numpy as np
+import pytest
+from scipy.sparse.csgraph import connected_components
+
+import analyzer.digraph as digraph
+
+
+def _graphs(seed: int, count: int):
+    """Random digraphs of 0-60 vertices with repeated edges and self-loops."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        n = int(rng.integers(0, 61))
+        m = int(rng.integers(0, 4 * n + 1)) if n else 0
+        yield n, rng.integers(0, max(n, 1), m), rng.integers(0, max(n, 1), m)
+
+
+@pytest.mark.skipif(digraph._connected_components_directed is None, reason="this scipy lacks the routine")
+def test_strong_components_on_csr_arrays_match_scipys_public_function():
+    """scipy's search called on the CSR arrays gives what ``connected_components`` gives on
+    the matrix ``adjacency`` builds: the same count, labels and label type."""
+    for n, src, dst in _graphs(0, 400):
+        count, labels = digraph.strong_components(n, src, dst)
+        want_count, want = connected_components(digraph.adjacency(n, src, dst), directed=True, connection="strong")
+        assert count == want_count and type(count) is type(want_count)
+        assert labels.dtype == want.dtype and np.array_equal(labels, want)
+
+
+def test_adjacency_is_canonical():
+    """The CSR arrays: rows' columns sorted and distinct, row starts as a search of the
+    sorted rows finds them (the construction before the fast path)."""
+    for n, src, dst in _graphs(1, 200):
+        graph = digraph.adjacency(n, src, dst)
+        key = np.unique(np.asarray(src, dtype=np.int64) * n + np.asarray(dst, dtype=np.int64))
+        rows, cols = (key // n, key % n) if n else (key, key)
+        assert graph.indptr.dtype == graph.indices.dtype == np.int32
+        assert np.array_equal(graph.indptr, np.searchsorted(rows, np.arange(n + 1)))
+        assert np.array_equal(graph.indices, cols)
