@@ -325,8 +325,11 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
     the bodies."""
     warnings = []
     vertices, inverse = _merge_exact(vertices + 0.0)  # + 0.0 turns -0.0 into 0.0
-    vertices, again = _merge_exact(_snap(vertices, MERGE_TOL))
-    faces = again[inverse[faces]]
+    snapped = _snap(vertices, MERGE_TOL)
+    if snapped is not vertices:  # values were chained: vertices may have become equal
+        vertices, again = _merge_exact(snapped)
+        inverse = again[inverse]
+    faces = inverse[faces]
     _check_solid(path, vertices)
 
     degenerate = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
@@ -399,26 +402,28 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     CAD exporters write a vertex shared by several triangles as 0 in one and 1e-17 in
     another; after snapping, vertices closer than the tolerance in every coordinate are
     bitwise equal.  Chaining per axis has no cell boundaries to straddle, and float32
-    coordinates are never that close except near zero.
+    coordinates are never that close except near zero.  Returns ``vertices`` itself when
+    no two values of any axis are that close (nothing to chain).
     """
     size = 0.0
     if len(vertices):
         lo, hi = bounds(vertices)
         size = float(np.linalg.norm(hi - lo))
-    out = np.empty_like(vertices)
+    out = None
     for k in range(3):
         column = np.sort(vertices[:, k])
         distinct = column[np.concatenate([[True], column[1:] != column[:-1]])]
         if np.all(np.diff(distinct) > tol * size):  # no two values to chain: kept as they are
-            out[:, k] = vertices[:, k]
             continue
+        if out is None:
+            out = vertices.copy()
         values, inverse = np.unique(vertices[:, k], return_inverse=True)
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
         starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
         rep = values[nearest_zero[starts]]
         out[:, k] = rep[chain][inverse.ravel()]
-    return out
+    return vertices if out is None else out
 
 
 def _lexsort_groups(keys):

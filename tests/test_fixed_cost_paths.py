@@ -37,3 +37,27 @@ def test_adjacency_is_canonical():
         assert graph.indptr.dtype == graph.indices.dtype == np.int32
         assert np.array_equal(graph.indptr, np.searchsorted(rows, np.arange(n + 1)))
         assert np.array_equal(graph.indices, cols)
+
+
+def _clean_arrays(path):
+    """(vertices, faces, warnings) of a loaded mesh, bit for bit."""
+    from analyzer.meshio import load_mesh
+    mesh = load_mesh(path)
+    return np.asarray(mesh.vertices).copy(), np.asarray(mesh.faces).copy(), list(mesh.metadata["warnings"])
+
+
+def test_loader_skips_the_second_merge_only_when_snapping_changed_nothing(monkeypatch):
+    """meshio._clean merges the vertices again only after ``_snap`` chained some values:
+    forcing the merge (a snap that always hands back a copy) gives the same mesh, on files
+    with and without values to chain."""
+    from pathlib import Path
+
+    import analyzer.meshio as meshio
+    meshes = Path(__file__).parent / "meshes"
+    paths = [meshes / name for name in ("20mm-xyz-cube.stl", "not_convex.obj", "plate_holes.STL",
+                                        "angle_block.STL", "octagonal_pocket.stl", "round.stl")]
+    fast = [_clean_arrays(p) for p in paths]
+    snap = meshio._snap
+    monkeypatch.setattr(meshio, "_snap", lambda vertices, tol: snap(vertices, tol).copy())
+    for path, (v, f, w), (v2, f2, w2) in zip(paths, fast, [_clean_arrays(p) for p in paths]):
+        assert np.array_equal(v.view(np.uint64), v2.view(np.uint64)) and np.array_equal(f, f2) and w == w2, path
