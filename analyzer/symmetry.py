@@ -129,6 +129,9 @@ class _Geometry:
         self.reach = np.maximum.reduceat(np.linalg.norm(corners, axis=1), starts)
         tangent = corners - self.height[face_of, None] * self.normals[face_of]
         self.spread = np.maximum.reduceat(np.linalg.norm(tangent, axis=1), starts)
+        # ``misfit``'s per-face factors for every face as the row i (assign's (n, k) tables)
+        self._h_col, self._abs_h_col, self._spread_col = (x[:, None] for x in (self.height, np.abs(self.height),
+                                                                               self.spread))
         self.tree = cKDTree(self.normals) if self.n > DENSE_FACES else None
         self.weighted = (self.normals * self.areas[:, None]).T  # Kabsch's area-weighted normals
         self.rows = np.arange(self.n)
@@ -136,6 +139,7 @@ class _Geometry:
         order = np.argsort(self.height, kind="stable")
         self._by_height, self._sorted_h = order, self.height[order]
         self._checked: dict = {}  # permutation bytes -> (map, error): ``checked``
+        self._frames: tuple = (None, None)  # (a, b, pairs), their frames: ``frame_maps``
 
     def look_alikes(self, i: int) -> np.ndarray:
         """Faces that could be face i's image: the same distance from c, about the same
@@ -180,15 +184,20 @@ class _Geometry:
     def frame_maps(self, a: int, b: int, pairs: list, proper: bool) -> np.ndarray:
         """(m, 3, 3): for each pair (a2, b2), the orthogonal map taking the normals of a, b
         to those of a2, b2 (exactly for a, in the plane of the two for b), of determinant
-        +1 or -1."""
-        x = np.array([a] + [p for p, _ in pairs], dtype=np.int64)
-        y = np.array([b] + [q for _, q in pairs], dtype=np.int64)
-        e1, ny = self.normals[x], self.normals[y]
-        # Dot products as stacked matmuls: the arithmetic of the 1-D @ (and norm) per pair.
-        e2 = ny - (ny[:, None, :] @ e1[:, :, None])[:, 0] * e1
-        e2 /= np.sqrt(e2[:, None, :] @ e2[:, :, None])[:, 0]
-        frames = np.stack([e1, e2, cross(e1, e2)], axis=2)
+        +1 or -1.  (The frames are made once for both signs: the rotations' search and
+        the mirror's ask for the same pairs.)"""
+        key = (a, b, tuple(pairs))
+        if self._frames[0] != key:
+            x = np.array([a] + [p for p, _ in pairs], dtype=np.int64)
+            y = np.array([b] + [q for _, q in pairs], dtype=np.int64)
+            e1, ny = self.normals[x], self.normals[y]
+            # Dot products as stacked matmuls: the arithmetic of the 1-D @ (and norm) per pair.
+            e2 = ny - (ny[:, None, :] @ e1[:, :, None])[:, 0] * e1
+            e2 /= np.sqrt(e2[:, None, :] @ e2[:, :, None])[:, 0]
+            self._frames = key, np.stack([e1, e2, cross(e1, e2)], axis=2)
+        frames = self._frames[1]
         if not proper:
+            frames = frames.copy()
             frames[1:, :, 2] *= -1
         return frames[1:] @ frames[0].T
 
@@ -252,13 +261,19 @@ class _Geometry:
         return self.misfit(self.rows, perms, gap).max(axis=-1)
 
     def misfit(self, i, j, gap):
-        """A bound on the distance from any corner of face i, moved by R, to the plane of
-        face j, where gap = |R n_i - n_j|: a corner is c + h_i n_i + t (t in the plane, |t| <=
+        """A bound on the distance from any corner of face i (i None: every face, as a
+        column; ``rows``: every face, as a row), moved by R, to the plane of face j, where gap = |R n_i - n_j|: a corner is c + h_i n_i + t (t in the plane, |t| <=
         spread_i), so its distance is |h_i - h_j - h_i gap^2 / 2 + (n_j - R n_i) . R t|.
         (The farthest corner times the gap would reject a small face near an axis whose
         merged triangles differ a little from its image's: a capsule's pole cap.)"""
-        h = self.height[i]  # i, j and gap broadcast together
-        return np.abs(h - self.height[j]) + np.abs(h) * gap ** 2 / 2 + self.spread[i] * gap
+        if i is None:  # every face, as a column: its factors gathered once (__init__)
+            h, abs_h, spread = self._h_col, self._abs_h_col, self._spread_col
+        elif i is self.rows:  # every face, in order
+            h, abs_h, spread = self.height, self._abs_h_col[:, 0], self.spread
+        else:
+            h = self.height[i]  # i, j and gap broadcast together
+            abs_h, spread = np.abs(h), self.spread[i]
+        return np.abs(h - self.height[j]) + abs_h * gap ** 2 / 2 + spread * gap
 
     def nearest(self, moved: np.ndarray, k: int) -> tuple:
         """(dist, idx), each (m, k): the k faces whose normals are nearest to each of the
@@ -299,7 +314,9 @@ class _Geometry:
         ``moved``: of the k = min(4, n) faces nearest to each (dist, idx, as ``nearest``),
         the one of least misfit."""
         dist, idx = self.nearest(moved, min(4, self.n))
-        return idx[np.arange(len(rows)), np.argmin(self.misfit(rows[:, None], idx, dist), axis=1)], dist, idx
+        every = rows is self.rows
+        cost = self.misfit(None if every else rows[:, None], idx, dist)
+        return idx[self.rows if every else np.arange(len(rows)), np.argmin(cost, axis=1)], dist, idx
 
     def reassign(self, rot: np.ndarray, moved: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """``verify``'s assignment under the map ``rot``: per face i, of the k faces whose
@@ -321,7 +338,7 @@ class _Geometry:
         shift = np.sqrt(np.add.reduce((now - moved) ** 2, axis=1))
         images = self.normals[idx]
         gap = np.sqrt(np.add.reduce((now[:, None, :] - images) ** 2, axis=2))
-        cost = self.misfit(self.rows[:, None], idx, gap)
+        cost = self.misfit(None, idx, gap)
         pick = np.argmin(cost, axis=1)
         least = cost[self.rows, pick]
         runner_up = np.where(np.arange(k) == pick[:, None], np.inf, cost).min(axis=1)
