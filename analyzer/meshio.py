@@ -405,24 +405,26 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     coordinates are never that close except near zero.  Returns ``vertices`` itself when
     no two values of any axis are that close (nothing to chain).
     """
-    size = 0.0
-    if len(vertices):
-        lo, hi = bounds(vertices)
-        size = float(np.linalg.norm(hi - lo))
+    if not len(vertices):
+        return vertices
+    columns = np.sort(np.ascontiguousarray(vertices.T), axis=1)  # each axis's values, ascending
+    size = float(np.linalg.norm(columns[:, -1] - columns[:, 0]))
+    gaps = np.diff(columns, axis=1)
+    # An axis has values to chain when two distinct ones are no more than the tolerance apart.
+    close = np.any((gaps > 0) & ~(gaps > tol * size), axis=1).tolist()
     out = None
     for k in range(3):
-        column = np.sort(vertices[:, k])
-        distinct = column[np.concatenate([[True], column[1:] != column[:-1]])]
-        if np.all(np.diff(distinct) > tol * size):  # no two values to chain: kept as they are
+        if not close[k]:  # no two values to chain: kept as they are
             continue
         if out is None:
             out = vertices.copy()
-        values, inverse = np.unique(vertices[:, k], return_inverse=True)
+        values = columns[k][np.concatenate([[True], gaps[k] > 0])]  # np.unique's, from the sort above
+        inverse = np.searchsorted(values, vertices[:, k])  # each value's own: they are all there
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
         starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
         rep = values[nearest_zero[starts]]
-        out[:, k] = rep[chain][inverse.ravel()]
+        out[:, k] = rep[chain][inverse]
     return vertices if out is None else out
 
 
