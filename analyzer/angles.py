@@ -21,6 +21,7 @@ paper's coin).  A face whose foot point lies on its boundary within ``stable_tol
 from __future__ import annotations
 
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -30,6 +31,11 @@ from .hull import Faces
 from .vectors import cross
 
 MODELS = ("physical", "paper")
+
+#: The last ``edge_geometry`` of each hull: (centre of mass's shape and bytes, geometry).  The angles
+#: and the margins (margins.py) of one plan ask for the same one; hulls and geometries are
+#: read-only, so it cannot go stale, and it goes with its hull.
+_LAST_GEOMETRY: WeakKeyDictionary = WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +82,10 @@ def edge_geometry(faces: Faces, com: np.ndarray) -> EdgeGeometry:
     """The foot of ``com`` on every face against every edge of that face (no checks: a
     centre of mass outside the hull gets heights clipped at 0)."""
     com = np.asarray(com, dtype=np.float64)
+    key = (com.shape, com.tobytes())
+    last = _LAST_GEOMETRY.get(faces)
+    if last is not None and last[0] == key:
+        return last[1]
     height = np.maximum(-(faces.normals @ com + faces.offsets), 0.0)
     # Both directions of every undirected edge.
     e = faces.edges
@@ -101,7 +111,10 @@ def edge_geometry(faces: Faces, com: np.ndarray) -> EdgeGeometry:
     t = np.clip(np.einsum("ij,ij->i", foot - a, seg) / length2, 0.0, 1.0)
     nearest = a + t[:, None] * seg
     s_seg = np.linalg.norm(foot - nearest, axis=1)
-    return EdgeGeometry(src=src, dst=dst, height=height, s_line=s_line, inward=inward, nearest=nearest, s_seg=s_seg)
+    geometry = EdgeGeometry(src=src, dst=dst, height=height, s_line=s_line, inward=inward, nearest=nearest,
+                            s_seg=s_seg)
+    _LAST_GEOMETRY[faces] = (key, geometry)
+    return geometry
 
 
 def transition_angles(faces: Faces, com: np.ndarray, model: str = "physical", stable_tol: float = 1e-9) -> Transitions:

@@ -61,3 +61,30 @@ def test_loader_skips_the_second_merge_only_when_snapping_changed_nothing(monkey
     monkeypatch.setattr(meshio, "_snap", lambda vertices, tol: snap(vertices, tol).copy())
     for path, (v, f, w), (v2, f2, w2) in zip(paths, fast, [_clean_arrays(p) for p in paths]):
         assert np.array_equal(v.view(np.uint64), v2.view(np.uint64)) and np.array_equal(f, f2) and w == w2, path
+
+
+def test_edge_geometry_reused_only_for_the_same_hull_and_centre_of_mass():
+    """angles.edge_geometry hands back its last result for a hull only when asked again
+    with the same centre of mass: equal bit for bit to a fresh computation, and a new one
+    for another centre of mass or another hull."""
+    import analyzer.angles as angles
+    from analyzer.hull import hull_faces
+    from analyzer.shapes import box
+
+    def fresh(faces, com):
+        angles._LAST_GEOMETRY.pop(faces, None)
+        return angles.edge_geometry(faces, com)
+
+    def same(g, h):
+        return all(np.array_equal(getattr(g, k), getattr(h, k)) for k in
+                   ("src", "dst", "height", "s_line", "inward", "nearest", "s_seg"))
+
+    faces = hull_faces(box(3, 2, 1).vertices)
+    other = hull_faces(box(3, 2, 1).vertices * 1.5)
+    for com in ([0.1, 0.0, -0.05], [0.0, 0.2, 0.1], [0.1, 0.0, -0.05]):
+        first = angles.edge_geometry(faces, np.array(com))
+        assert angles.edge_geometry(faces, np.array(com)) is first
+        assert same(first, fresh(faces, np.array(com)))
+        assert not same(angles.edge_geometry(other, np.array(com)), first)
+    moved = angles.edge_geometry(faces, np.array([0.1, 0.0, -0.04]))
+    assert not np.array_equal(moved.height, fresh(faces, np.array([0.1, 0.0, -0.05])).height)
