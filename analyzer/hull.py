@@ -105,10 +105,11 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
     pts = np.asarray(vertices, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
         raise GeometryError("fewer than 4 vertices: not a solid")
-    if not np.all(np.isfinite(pts)):
+    biggest = float(np.abs(pts).max())  # NaN if any is NaN, inf if any is infinite
+    if not np.isfinite(biggest):
         raise GeometryError("vertices contain NaN or infinite coordinates")
-    if np.abs(pts).max() > MAX_COORD:
-        raise GeometryError(f"coordinates up to {np.abs(pts).max():.3g} are out of the supported range "
+    if biggest > MAX_COORD:
+        raise GeometryError(f"coordinates up to {biggest:.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
     lo, hi = bounds(pts)
     size = float(np.linalg.norm(hi - lo))

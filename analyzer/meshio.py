@@ -56,6 +56,8 @@ BYTES_PER_TRIANGLE = 1024
 MERGE_TOL = 1e-9
 #: Vertices within this fraction of the bounding-box diagonal of a plane (line) are flat.
 FLAT_TOL = 1e-9
+#: STL files up to this many bytes are read in one go (``_read_stl``).
+SMALL_FILE = 1 << 22
 
 _ZIP_FORMATS = {"zip", "3mf"}
 #: Python packages trimesh needs to read a format (it drops the format without them).
@@ -122,9 +124,9 @@ def load_mesh(path, max_triangles: int | None = None, rigid_assembly: bool = Fal
         raise MeshError(f"{path}: the file contains no triangles")
     if len(faces) > limit:
         raise MeshError(f"{path}: {len(faces)} triangles exceed the limit of {limit}")
-    if not np.all(np.isfinite(vertices)):
+    biggest = float(np.abs(vertices).max())  # NaN if any is NaN, inf if any is infinite
+    if not np.isfinite(biggest):
         raise GeometryError(f"{path}: vertices contain NaN or infinite coordinates")
-    biggest = float(np.abs(vertices).max())
     if biggest > MAX_COORD:
         raise GeometryError(f"{path}: coordinates up to {biggest:.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
@@ -159,12 +161,19 @@ def _looks_like(head: bytes) -> str | None:
 
 
 def _read_stl(path: Path, size: int, limit: int):
-    head = _read_head(path, 84)
+    # A file small enough is read whole at once (one open instead of two for the header and
+    # the triangles; a part's fixed cost); a larger one's header first, so that a count
+    # over the limit is refused before its triangles are read.
+    whole = _read_all(path) if size <= SMALL_FILE else None
+    head = _read_head(path, 84) if whole is None else whole[:84]
     count = struct.unpack("<I", head[80:84])[0] if len(head) == 84 else -1
     if count >= 0 and size == 84 + 50 * count:  # binary, even if the header says "solid"
         if count > limit:
             raise MeshError(f"{path}: {count} triangles exceed the limit of {limit}")
-        data = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
+        if whole is not None and len(whole) == size:
+            data = np.frombuffer(whole, dtype=_STL_RECORD, count=count, offset=84)
+        else:
+            data = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
         vertices = data["v"].reshape(-1, 3).astype(np.float64)
         return vertices, np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
     cad = _looks_like(head)
@@ -177,7 +186,7 @@ def _read_stl(path: Path, size: int, limit: int):
     if not head.lstrip().lower().startswith(b"solid"):
         raise MeshError(f"{path}: truncated or corrupt binary STL: {binary_reason}")
     try:
-        text = _read_all(path).decode("ascii")
+        text = (_read_all(path) if whole is None else whole).decode("ascii")
     except UnicodeDecodeError:
         raise MeshError(
             f"{path}: neither a complete binary STL ({binary_reason}) nor ASCII STL text"

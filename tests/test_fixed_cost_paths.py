@@ -88,3 +88,38 @@ def test_edge_geometry_reused_only_for_the_same_hull_and_centre_of_mass():
         assert not same(angles.edge_geometry(other, np.array(com)), first)
     moved = angles.edge_geometry(faces, np.array([0.1, 0.0, -0.04]))
     assert not np.array_equal(moved.height, fresh(faces, np.array([0.1, 0.0, -0.05])).height)
+
+
+def test_small_stl_read_in_one_go_matches_the_header_then_triangles_read(monkeypatch):
+    """meshio._read_stl reads a small file whole (one open): the same vertices and faces as
+    reading its header and then its triangles from the file, for binary and ASCII STL."""
+    from pathlib import Path
+
+    import analyzer.meshio as meshio
+    meshes = Path(__file__).parent / "meshes"
+    paths = sorted(p for p in meshes.iterdir() if p.suffix.lower() == ".stl" and p.stat().st_size > 0)
+    read = lambda p: meshio._read_stl(p, p.stat().st_size, meshio.MAX_TRIANGLES)  # noqa: E731
+    whole = [read(p) for p in paths]
+    monkeypatch.setattr(meshio, "SMALL_FILE", 0)
+    for path, (v, f) in zip(paths, whole):
+        v2, f2 = read(path)
+        assert np.array_equal(v.view(np.uint64), v2.view(np.uint64)) and np.array_equal(f, f2), path
+
+
+def test_one_maximum_tells_non_finite_and_out_of_range_coordinates():
+    """The loader's and the hull's single |x| maximum refuse NaN and infinite coordinates
+    as such, and finite ones beyond MAX_COORD as out of range."""
+    from analyzer.errors import GeometryError
+    from analyzer.hull import MAX_COORD, hull_faces
+
+    cube = np.array([[x, y, z] for x in (0.0, 1.0) for y in (0.0, 1.0) for z in (0.0, 1.0)])
+    for bad, message in ((np.nan, "NaN or infinite"), (np.inf, "NaN or infinite"), (-np.inf, "NaN or infinite"),
+                         (MAX_COORD * 10, "out of the supported range")):
+        points = cube.copy()
+        points[3, 1] = bad
+        with pytest.raises(GeometryError, match=message):
+            hull_faces(points)
+    points = cube.copy()
+    points[2, 0], points[5, 2] = np.inf, np.nan
+    with pytest.raises(GeometryError, match="NaN or infinite"):
+        hull_faces(points)
