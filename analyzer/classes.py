@@ -292,15 +292,10 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     Per component (a union-find root) we count its leaving edges: an edge u -> v counts
     for u's component from its level until the merge level of u and v.  A node is
     recurrent from its birth while that count is zero; once an edge leaves it, it stays
-    non-recurrent until it merges (edges are never removed)."""
+    non-recurrent until it merges (edges are never removed).  (The union-find's find,
+    with path halving, is written out where it is used: a call per edge cost a fifth of
+    the sweep of a 2,000-face hull.)"""
     parent = list(range(n))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
     out = [0] * n            # leaving edges, per root
     node = list(range(n))    # tree node of each root; leaves are 0..n-1
     parent_of: list = [-1] * n
@@ -308,17 +303,29 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     spans: dict = {}
 
     src_l, dst_l = src.tolist(), dst.tolist()
-    by_level = _group(level, m + 1)
-    by_merge = _group(mu, m + 1)
     lev_l, mu_l = level.tolist(), mu.tolist()
+    # The levels where edges enter or merge (and 0), and at each the edges entering and
+    # merging there, in index order: slices of the edges sorted by level and by merge level.
+    by_level, level_sorted = _sorted_edges(level, m + 1)
+    by_merge, merge_sorted = _sorted_edges(mu, m + 1)
+    levels = np.union1d(np.union1d(level_sorted, merge_sorted), [0])
+    cuts = [np.searchsorted(v, levels, side=side).tolist() for v in (level_sorted, merge_sorted)
+            for side in ("left", "right")]
 
-    for k in sorted(set(by_level) | set(by_merge) | {0}):
-        merging, adding = by_merge.get(k, ()), by_level.get(k, ())
+    for k, a0, a1, m0, m1 in zip(levels.tolist(), *cuts):
+        merging, adding = by_merge[m0:m1], by_level[a0:a1]
         born = list(range(n)) if k == 0 else []  # roots of the nodes born at this level
         if merging:
             old = set()  # the roots merging here (a union keeps one of them as the root)
             for e in merging:
-                a, b = find(src_l[e]), find(dst_l[e])
+                a = src_l[e]
+                while parent[a] != a:
+                    parent[a] = parent[parent[a]]
+                    a = parent[a]
+                b = dst_l[e]
+                while parent[b] != b:
+                    parent[b] = parent[parent[b]]
+                    b = parent[b]
                 old.add(a)
                 old.add(b)
                 if a != b:
@@ -328,7 +335,11 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
                     out[a] -= 1
             groups: dict = {}
             for r in old:
-                groups.setdefault(find(r), []).append(r)
+                x = r
+                while parent[x] != x:
+                    parent[x] = parent[parent[x]]
+                    x = parent[x]
+                groups.setdefault(x, []).append(r)
             for root, parts in groups.items():
                 new = len(parent_of)
                 for r in parts:
@@ -344,7 +355,10 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
                 born.append(root)
         for e in adding:
             if mu_l[e] > k:  # leaves u's component from now until u and v merge
-                r = find(src_l[e])
+                r = src_l[e]
+                while parent[r] != r:
+                    parent[r] = parent[parent[r]]
+                    r = parent[r]
                 out[r] += 1
                 nd = node[r]
                 start = rec_from[nd]
@@ -361,15 +375,13 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     return parent_of, spans
 
 
-def _group(values: np.ndarray, stop: int) -> dict:
-    """{v: [indices with that value]} for values below ``stop``."""
+def _sorted_edges(values: np.ndarray, stop: int) -> tuple[list, np.ndarray]:
+    """(indices, their values): the indices of the values below ``stop``, sorted stably
+    by value (a list, for the sweep's loop)."""
     idx = np.argsort(values, kind="stable")
     vals = values[idx]
     keep = vals < stop
-    idx, vals = idx[keep].tolist(), vals[keep]
-    cuts = [0] + (np.flatnonzero(np.diff(vals)) + 1).tolist() + [len(idx)]
-    heads = vals[cuts[:-1]].tolist() if idx else []
-    return {v: idx[a:b] for v, a, b in zip(heads, cuts[:-1], cuts[1:])}
+    return idx[keep].tolist(), vals[keep]
 
 
 def forward_projection(hier: ClassHierarchy, k: int, start) -> np.ndarray:
