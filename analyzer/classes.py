@@ -29,11 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.sparse.csgraph import connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
-from .digraph import adjacency, strong_components, unique_inverse
+from .digraph import reached, strong_components, unique_inverse
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -455,11 +455,7 @@ class Projector:
         an edge to each) reaches.  Remembers nothing."""
         n = self.hier.n
         src, dst = self.hier.edges(k)
-        faces = np.asarray(faces, dtype=np.int64)
-        graph = adjacency(n + 1, np.concatenate([src, np.full(len(faces), n)]), np.concatenate([dst, faces]))
-        reached = np.zeros(n + 1, dtype=bool)
-        reached[breadth_first_order(graph, n, directed=True, return_predecessors=False)] = True
-        found = np.flatnonzero(reached[:n] & self.hier.recurrent_at(k))
+        found = np.flatnonzero(reached(n, src, dst, faces) & self.hier.recurrent_at(k))
         if self._rank_array is None:
             return to_bits(found)
         bits = self._rank_array[found]

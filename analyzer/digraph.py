@@ -9,22 +9,27 @@ the COO route's conversion makes, so the labels are the same too.  It must be: s
 reads a CSR matrix as given, and repeated columns in a row made its strong components
 loop forever or put vertices of different components together (tests/test_digraph.py).
 
-Strong components skip the matrix altogether when scipy has the routine its
-``connected_components`` hands the CSR arrays to (``_connected_components_directed``,
-there since scipy 0.11): building and checking a ``csr_array``, and validating it again,
-cost four times the search on the small graphs of a part (tests/test_fixed_cost_paths.py
-checks the two give the same labels).
+Strong components and reachability skip the matrix altogether when scipy has the
+routines its ``connected_components`` and ``breadth_first_order`` hand the CSR arrays to
+(``_connected_components_directed`` and ``_breadth_first_directed``, there since scipy
+0.11): building and checking a ``csr_array``, and validating it again, cost four times the
+search on the small graphs of a part (tests/test_fixed_cost_paths.py checks both routes
+give the same answers).
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import csr_array
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-try:  # scipy's strong-components search on CSR arrays (what connected_components calls)
-    from scipy.sparse.csgraph._traversal import _connected_components_directed
-except ImportError:  # a scipy without it: through the public function
-    _connected_components_directed = None
+try:  # scipy's searches on CSR arrays (what connected_components and breadth_first_order call)
+    from scipy.sparse.csgraph._traversal import _breadth_first_directed, _connected_components_directed
+except ImportError:  # a scipy without them: through the public functions
+    _breadth_first_directed = _connected_components_directed = None
+
+#: scipy's mark of a vertex not yet reached (its ``NULL_IDX``), which its breadth-first
+#: search expects in the arrays it fills.
+_UNREACHED = -9999
 
 
 def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
@@ -35,6 +40,24 @@ def strong_components(n: int, src, dst) -> tuple[int, np.ndarray]:
     indices, indptr = _csr_arrays(n, src, dst)
     labels = np.empty(n, dtype=np.int32)  # connected_components' label type
     return _connected_components_directed(indices, indptr, labels), labels
+
+
+def reached(n: int, src, dst, start) -> np.ndarray:
+    """(n,) bool: the vertices reachable from any of ``start`` (themselves included)
+    along the edges src[e] -> dst[e]: one breadth-first search from an extra vertex n with
+    an edge to each start vertex."""
+    start = np.asarray(start, dtype=np.int64)
+    rows = np.concatenate([np.asarray(src, dtype=np.int64), np.full(len(start), n, dtype=np.int64)])
+    cols = np.concatenate([np.asarray(dst, dtype=np.int64), start])
+    mask = np.zeros(n + 1, dtype=bool)
+    if _breadth_first_directed is None:
+        mask[breadth_first_order(adjacency(n + 1, rows, cols), n, directed=True, return_predecessors=False)] = True
+    else:
+        indices, indptr = _csr_arrays(n + 1, rows, cols)
+        order = np.full(n + 1, _UNREACHED, dtype=np.int32)
+        before = np.full(n + 1, _UNREACHED, dtype=np.int32)
+        mask[order[:_breadth_first_directed(n, indices, indptr, order, before)]] = True
+    return mask[:n]
 
 
 def components(n: int, src, dst) -> tuple[int, np.ndarray]:

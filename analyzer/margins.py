@@ -40,13 +40,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.csgraph import breadth_first_order
 from scipy.spatial.distance import cdist
 
 from .angles import Transitions, edge_geometry
 from .classes import ClassHierarchy, Projector
 from .cover import SetCover, from_bits, to_bits
-from .digraph import adjacency
+from .digraph import reached
 from .hull import Faces
 from .spectrum import Spectrum
 from .vectors import unique_rows
@@ -342,14 +341,7 @@ class MarginCalculator:
         if key not in self._reach:
             t = self.geo.trans
             sel = self.spectrum.level_of <= k
-            start = np.asarray(from_bits(belief), dtype=np.int64)
-            rows = np.concatenate([t.src[sel], np.full(len(start), self.n)])
-            cols = np.concatenate([t.dst[sel], start])
-            found = breadth_first_order(adjacency(self.n + 1, rows, cols), self.n, directed=True,
-                                        return_predecessors=False)
-            mask = np.zeros(self.n + 1, dtype=bool)
-            mask[found] = True
-            self._reach[key] = mask[:self.n]
+            self._reach[key] = reached(self.n, t.src[sel], t.dst[sel], from_bits(belief))
         return self._reach[key]
 
     def margin(self, actions, tilts=None) -> StrategyMargin:

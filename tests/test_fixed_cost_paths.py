@@ -27,6 +27,22 @@ def test_strong_components_on_csr_arrays_match_scipys_public_function():
         assert labels.dtype == want.dtype and np.array_equal(labels, want)
 
 
+@pytest.mark.skipif(digraph._breadth_first_directed is None, reason="this scipy lacks the routine")
+def test_reached_on_csr_arrays_matches_scipys_breadth_first_order(monkeypatch):
+    """digraph.reached with scipy's search called on the CSR arrays against the public
+    breadth_first_order on the matrix, from random start sets (empty ones too)."""
+    rng = np.random.default_rng(2)
+    cases = []
+    for n, src, dst in _graphs(2, 300):
+        start = rng.choice(n, size=int(rng.integers(0, min(n, 5) + 1)), replace=False) if n else np.zeros(0, int)
+        cases.append((n, src, dst, start, digraph.reached(n, src, dst, start)))
+    monkeypatch.setattr(digraph, "_breadth_first_directed", None)
+    for n, src, dst, start, fast in cases:
+        want = digraph.reached(n, src, dst, start)
+        assert fast.dtype == want.dtype == bool and np.array_equal(fast, want)
+        assert want[start].all()
+
+
 def test_adjacency_is_canonical():
     """The CSR arrays: rows' columns sorted and distinct, row starts as a search of the
     sorted rows finds them (the construction before the fast path)."""
