@@ -298,14 +298,18 @@ class _Geometry:
         perm, dist, idx = self.assign(moved, self.rows)
         if np.bincount(perm, minlength=self.n).max() != 1:  # not a permutation
             return None
-        rot = self.fit(perm, proper)
+        # A rotation's fit and error are taken from ``checked`` when it had the permutation
+        # (the same bits: a closure that failed checked the candidates met after it).
+        known = self._checked.get(perm.tobytes()) if proper else None
+        rot = self.fit(perm, proper) if known is None else known[0]
         new = self.reassign(rot, moved, dist, idx)
         if not np.array_equal(new, perm):
             if np.bincount(new, minlength=self.n).max() != 1:
                 return None
             perm = new
-            rot = self.fit(perm, proper)
-        if self.error(rot, perm) > self.length:
+            known = self._checked.get(perm.tobytes()) if proper else None
+            rot = self.fit(perm, proper) if known is None else known[0]
+        if (self.error(rot, perm) if known is None else known[1]) > self.length:
             return None
         return rot, perm.astype(np.int64)
 

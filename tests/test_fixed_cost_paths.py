@@ -139,3 +139,48 @@ def test_one_maximum_tells_non_finite_and_out_of_range_coordinates():
     points[2, 0], points[5, 2] = np.inf, np.nan
     with pytest.raises(GeometryError, match="NaN or infinite"):
         hull_faces(points)
+
+
+@pytest.mark.parametrize("part", ["20mm-xyz-cube.stl", "not_convex.obj", "round.stl", "polytope-40"])
+def test_symmetry_verify_reuses_checked_fits_bit_for_bit(part, monkeypatch):
+    """_Geometry.verify takes a rotation's fit and error from ``checked`` when it fitted the
+    permutation before: for every candidate map, the same answer (map bits, permutation)
+    as a verify that fits afresh, with the memory filled by the part's whole group and
+    random permutations (the cube's centre of mass makes closures fail, as in the search)."""
+    from pathlib import Path
+
+    from analyzer import analyze_part
+    from analyzer.shapes import random_polytope
+    from analyzer.symmetry import _Geometry, symmetry_group
+
+    source = (random_polytope(np.random.default_rng(4), 40) if part.startswith("polytope")
+              else Path(__file__).parent / "meshes" / part)
+    plan = analyze_part(source)
+    group = symmetry_group(plan.faces, plan.com)
+    memory = _Geometry(plan.faces, plan.com, 1e-4)
+    rng = np.random.default_rng(0)
+    perms = list(group.perms) + [rng.permutation(memory.n) for _ in range(5)]
+    a, b = memory.frame_faces()
+    pairs = memory.candidate_pairs(a, b)
+    # the permutations the candidates' first assignment gives, fitted as a closure would
+    for pair in pairs:
+        moved = memory.normals @ memory.frame_maps(a, b, [pair], True)[0].T
+        perms.append(memory.assign(moved, memory.rows)[0])
+    keys = [np.asarray(p, dtype=np.int64).tobytes() for p in perms]
+    memory.checked(keys, [np.asarray(p, dtype=np.int64) for p in perms])
+    fits = {"memory": 0, "fresh": 0}
+    fit = _Geometry.fit
+
+    def counted(self, p, proper=True):
+        fits["memory" if self is memory else "fresh"] += 1
+        return fit(self, p, proper)
+
+    monkeypatch.setattr(_Geometry, "fit", counted)
+    for proper in (True, False):
+        for guess in memory.frame_maps(a, b, pairs, proper):
+            fresh = _Geometry(plan.faces, plan.com, 1e-4)
+            want, got = fresh.verify(guess, proper), memory.verify(guess, proper)
+            assert (want is None) == (got is None)
+            if want is not None:
+                assert np.array_equal(want[0], got[0]) and np.array_equal(want[1], got[1])
+    assert fits["memory"] < fits["fresh"]  # the memory was used
