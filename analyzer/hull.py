@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .digraph import strong_components, unique_keys
+from .digraph import strong_components, unique_inverse, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .vectors import cross as _cross
@@ -152,25 +152,25 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     # outermost corner: functions of the face's boundary alone.  (Qhull's merged planes
     # depend on the order it merged facets in, so a symmetric part's faces came out up to
     # 2e-5 rad apart; see tests/test_symmetry.py.)
-    vector_area = np.stack([np.bincount(group, cross[:, k], n_groups) for k in range(3)], axis=1)
+    vector_area = _face_sums(group, cross, n_groups)
     normals = vector_area / np.linalg.norm(vector_area, axis=1)[:, None]
     top = np.full(n_groups, -np.inf)
-    np.maximum.at(top, group, np.max(np.stack([np.einsum("ij,ij->i", normals[group], p) for p in (a, b, c)]), axis=0))
+    own = normals[group]
+    np.maximum.at(top, group, np.max(np.stack([np.einsum("ij,ij->i", own, p) for p in (a, b, c)]), axis=0))
     offsets = -top
     tri_cent = (a + b + c) / 3.0
     areas = np.bincount(group, tri_area, n_groups)
-    centroids = np.stack([np.bincount(group, tri_area * tri_cent[:, k], n_groups) for k in range(3)], axis=1)
+    centroids = _face_sums(group, tri_area[:, None] * tri_cent, n_groups)
     centroids /= np.maximum(areas, 1e-300)[:, None]
 
-    # Shared edges: triangle t's edge opposite vertex k borders triangle nbr[t, k].
-    t_idx = np.repeat(np.arange(len(tri)), 3)
-    k_idx = np.tile(np.arange(3), len(tri))
-    other = nbr[t_idx, k_idx]
-    gi, gj = group[t_idx], group[other]
+    # Shared edges: triangle t's edge opposite vertex k (row t, column k of the flattened
+    # tables) borders triangle nbr[t, k] and runs from tri[t, k + 1] to tri[t, k + 2].
+    gi, gj = np.repeat(group, 3), group[nbr.ravel()]
     boundary = gi < gj
-    e_a = tri[t_idx, (k_idx + 1) % 3][boundary]
-    e_b = tri[t_idx, (k_idx + 2) % 3][boundary]
-    pair = np.stack([gi[boundary], gj[boundary]], axis=1)
+    e_a = tri[:, [1, 2, 0]].ravel()[boundary]
+    e_b = tri[:, [2, 0, 1]].ravel()[boundary]
+    pair = np.empty((len(e_a), 2), dtype=gi.dtype)
+    pair[:, 0], pair[:, 1] = gi[boundary], gj[boundary]
     edges, edge_ends = _edge_segments(pair, verts[e_a], verts[e_b], normals)
 
     order = _face_order(areas, normals)
@@ -191,6 +191,15 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
         edge_ends=edge_ends[eorder],
         size=size,
     )
+
+
+def _face_sums(group: np.ndarray, values: np.ndarray, n_groups: int) -> np.ndarray:
+    """(n_groups, 3): per group the sum of the rows of ``values`` (k, 3) in it, one
+    bincount per column (in row order, so the sums are those of a loop over the rows)."""
+    out = np.empty((n_groups, 3))
+    for k in range(3):
+        out[:, k] = np.bincount(group, values[:, k], n_groups)
+    return out
 
 
 def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
@@ -215,9 +224,9 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     """Collapse the collinear triangle edges between two faces into one segment: its
     ends are the extreme points along the planes' line of intersection."""
     width = int(pair.max()) + 1 if len(pair) else 1
-    codes, inv = np.unique(pair[:, 0] * width + pair[:, 1], return_inverse=True)  # rows in (i, j) order
+    codes, inv = unique_inverse(pair[:, 0] * width + pair[:, 1])  # rows in (i, j) order
     keys = np.stack([codes // width, codes % width], axis=1)
-    inv = np.concatenate([inv.ravel(), inv.ravel()])
+    inv = np.concatenate([inv, inv])
     pts = np.concatenate([pa, pb])
     direction = _cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
@@ -238,7 +247,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     pts = verts[vid]
     u, v = _plane_basis(normals)
     counts = np.bincount(face, minlength=n_groups)
-    centre = np.stack([np.bincount(face, pts[:, k], n_groups) for k in range(3)], axis=1) / counts[:, None]
+    centre = _face_sums(face, pts, n_groups) / counts[:, None]
     rel = pts - centre[face]
     ang = np.arctan2(np.einsum("ij,ij->i", rel, v[face]), np.einsum("ij,ij->i", rel, u[face]))
     order = np.lexsort((ang, face))
