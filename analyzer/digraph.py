@@ -71,7 +71,12 @@ def unique_keys(keys) -> np.ndarray:
     (numpy 2.3's ``np.unique`` dedupes integers through a hash table first, which is
     several times slower than sorting at the sizes here: 16 times at 7,000 keys.)"""
     key = np.sort(np.asarray(keys).ravel())
-    return key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
+    if not len(key):
+        return key
+    first = np.empty(len(key), dtype=bool)
+    first[0] = True
+    np.not_equal(key[1:], key[:-1], out=first[1:])
+    return key[first]
 
 
 def unique_inverse(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
