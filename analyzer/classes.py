@@ -169,8 +169,9 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
     while active.size:
         l = lo[active]
         mid = (l + hi[active]) // 2
-        ka = l * n + rep_u[active]
-        kb = l * n + rep_v[active]
+        base = l * n
+        ka = base + rep_u[active]
+        kb = base + rep_v[active]
         present = level[active] <= mid
         # Vertices: every endpoint of an active edge (an endpoint of no present edge is a
         # component of its own).
@@ -184,9 +185,10 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
         new_u, new_v = comp_rep[label[iu]], comp_rep[label[iv]]
         joined = new_u == new_v
         hi[active[joined]] = mid[joined]
-        right = active[~joined]
-        lo[right] = mid[~joined] + 1
-        rep_u[right], rep_v[right] = new_u[~joined], new_v[~joined]
+        apart = ~joined
+        right = active[apart]
+        lo[right] = mid[apart] + 1
+        rep_u[right], rep_v[right] = new_u[apart], new_v[apart]
         active = active[lo[active] < hi[active]]
     return lo
 

@@ -270,7 +270,10 @@ class _Geometry:
         src = self.trans.src
         low = np.minimum.reduceat(values, np.searchsorted(src, np.arange(self.faces.n)))
         ties = np.flatnonzero(values <= (low + 1e-9 * np.abs(low))[src])  # as _first_min, per face
-        _, first = np.unique(src[ties], return_index=True)
+        face = src[ties]  # sorted (transitions are sorted by face): each face's first tie starts its run
+        first = np.empty(len(face), dtype=bool)
+        first[:1] = True
+        np.not_equal(face[1:], face[:-1], out=first[1:])
         arg = ties[first]
         return values[arg], arg
 
