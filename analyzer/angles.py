@@ -32,9 +32,9 @@ from .vectors import cross
 
 MODELS = ("physical", "paper")
 
-#: The last ``edge_geometry`` of each hull: (centre of mass's shape and bytes, geometry).  The angles
-#: and the margins (margins.py) of one plan ask for the same one; hulls and geometries are
-#: read-only, so it cannot go stale, and it goes with its hull.
+#: The last ``edge_geometry`` of each hull: (centre of mass's shape and bytes, geometry).
+#: The angles and the margins (margins.py) of one plan ask for the same one; hulls and
+#: geometries are read-only, so it cannot go stale, and it goes with its hull.
 _LAST_GEOMETRY: WeakKeyDictionary = WeakKeyDictionary()
 
 

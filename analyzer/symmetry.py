@@ -262,7 +262,8 @@ class _Geometry:
 
     def misfit(self, i, j, gap):
         """A bound on the distance from any corner of face i (i None: every face, as a
-        column; ``rows``: every face, as a row), moved by R, to the plane of face j, where gap = |R n_i - n_j|: a corner is c + h_i n_i + t (t in the plane, |t| <=
+        column; ``rows``: every face, as a row), moved by R, to the plane of face j, where
+        gap = |R n_i - n_j|: a corner is c + h_i n_i + t (t in the plane, |t| <=
         spread_i), so its distance is |h_i - h_j - h_i gap^2 / 2 + (n_j - R n_i) . R t|.
         (The farthest corner times the gap would reject a small face near an axis whose
         merged triangles differ a little from its image's: a capsule's pole cap.)"""
