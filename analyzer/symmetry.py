@@ -257,7 +257,7 @@ class _Geometry:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
         off = self.normals @ np.swapaxes(rots, -1, -2) - self.normals[perms]
-        gap = np.sqrt(np.add.reduce(off * off, axis=-1))  # np.linalg.norm's sum, without its checks
+        gap = _row_norms(off)
         return self.misfit(self.rows, perms, gap).max(axis=-1)
 
     def misfit(self, i, j, gap):
@@ -340,9 +340,9 @@ class _Geometry:
         if self.tree is None:
             return self.assign(now, self.rows)[0]
         k = idx.shape[1]
-        shift = np.sqrt(np.add.reduce((now - moved) ** 2, axis=1))
+        shift = _row_norms(now - moved)
         images = self.normals[idx]
-        gap = np.sqrt(np.add.reduce((now[:, None, :] - images) ** 2, axis=2))
+        gap = _row_norms(now[:, None, :] - images)
         cost = self.misfit(None, idx, gap)
         pick = np.argmin(cost, axis=1)
         least = cost[self.rows, pick]
@@ -357,6 +357,15 @@ class _Geometry:
         if len(redo):
             new[redo] = self.assign(now[redo], redo)[0]
         return new
+
+
+def _row_norms(x: np.ndarray) -> np.ndarray:
+    """The lengths of the vectors along the last axis (of length 3), summed as
+    ``np.linalg.norm`` sums them, (x0^2 + x1^2) + x2^2: numpy's reduction over so short an
+    axis costs several times the columns' two additions (tests/test_fixed_cost_paths.py
+    checks the bits)."""
+    sq = x * x
+    return np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
 
 
 class _Group:

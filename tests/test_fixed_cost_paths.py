@@ -184,3 +184,20 @@ def test_symmetry_verify_reuses_checked_fits_bit_for_bit(part, monkeypatch):
             if want is not None:
                 assert np.array_equal(want[0], got[0]) and np.array_equal(want[1], got[1])
     assert fits["memory"] < fits["fresh"]  # the memory was used
+
+
+def test_symmetry_row_norms_are_numpys_norms_bit_for_bit():
+    """symmetry._row_norms sums the squares of a length-3 axis as numpy's reduction (and
+    np.linalg.norm) does, for the shapes the symmetry search uses and values of any scale,
+    zeros and negative zeros among them."""
+    from analyzer.symmetry import _row_norms
+
+    rng = np.random.default_rng(5)
+    for shape in [(1, 3), (7, 3), (1280, 3), (1280, 4, 3), (48, 1280, 3), (5, 64, 3)]:
+        for scale in (1e-300, 1e-12, 1.0, 1e150):
+            x = rng.normal(size=shape) * scale
+            x[rng.random(shape) < 0.05] = 0.0
+            x[rng.random(shape) < 0.05] *= -0.0
+            want = np.sqrt(np.add.reduce(x * x, axis=-1))
+            assert np.array_equal(_row_norms(x).view(np.uint64), want.view(np.uint64))
+            assert np.array_equal(_row_norms(x), np.linalg.norm(x, axis=-1))
