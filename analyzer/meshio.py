@@ -56,6 +56,8 @@ BYTES_PER_TRIANGLE = 1024
 MERGE_TOL = 1e-9
 #: Vertices within this fraction of the bounding-box diagonal of a plane (line) are flat.
 FLAT_TOL = 1e-9
+#: STL files up to this many bytes are read in one go (``_read_stl``).
+SMALL_FILE = 1 << 22
 
 _ZIP_FORMATS = {"zip", "3mf"}
 #: Python packages trimesh needs to read a format (it drops the format without them).
@@ -122,9 +124,9 @@ def load_mesh(path, max_triangles: int | None = None, rigid_assembly: bool = Fal
         raise MeshError(f"{path}: the file contains no triangles")
     if len(faces) > limit:
         raise MeshError(f"{path}: {len(faces)} triangles exceed the limit of {limit}")
-    if not np.all(np.isfinite(vertices)):
+    biggest = float(np.abs(vertices).max())  # NaN if any is NaN, inf if any is infinite
+    if not np.isfinite(biggest):
         raise GeometryError(f"{path}: vertices contain NaN or infinite coordinates")
-    biggest = float(np.abs(vertices).max())
     if biggest > MAX_COORD:
         raise GeometryError(f"{path}: coordinates up to {biggest:.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
@@ -159,12 +161,19 @@ def _looks_like(head: bytes) -> str | None:
 
 
 def _read_stl(path: Path, size: int, limit: int):
-    head = _read_head(path, 84)
+    # A file small enough is read whole at once (one open instead of two for the header and
+    # the triangles; a part's fixed cost); a larger one's header first, so that a count
+    # over the limit is refused before its triangles are read.
+    whole = _read_all(path) if size <= SMALL_FILE else None
+    head = _read_head(path, 84) if whole is None else whole[:84]
     count = struct.unpack("<I", head[80:84])[0] if len(head) == 84 else -1
     if count >= 0 and size == 84 + 50 * count:  # binary, even if the header says "solid"
         if count > limit:
             raise MeshError(f"{path}: {count} triangles exceed the limit of {limit}")
-        data = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
+        if whole is not None and len(whole) == size:
+            data = np.frombuffer(whole, dtype=_STL_RECORD, count=count, offset=84)
+        else:
+            data = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
         vertices = data["v"].reshape(-1, 3).astype(np.float64)
         return vertices, np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
     cad = _looks_like(head)
@@ -177,7 +186,7 @@ def _read_stl(path: Path, size: int, limit: int):
     if not head.lstrip().lower().startswith(b"solid"):
         raise MeshError(f"{path}: truncated or corrupt binary STL: {binary_reason}")
     try:
-        text = _read_all(path).decode("ascii")
+        text = (_read_all(path) if whole is None else whole).decode("ascii")
     except UnicodeDecodeError:
         raise MeshError(
             f"{path}: neither a complete binary STL ({binary_reason}) nor ASCII STL text"
@@ -325,8 +334,11 @@ def _clean(path: Path, vertices: np.ndarray, faces: np.ndarray, rigid_assembly: 
     the bodies."""
     warnings = []
     vertices, inverse = _merge_exact(vertices + 0.0)  # + 0.0 turns -0.0 into 0.0
-    vertices, again = _merge_exact(_snap(vertices, MERGE_TOL))
-    faces = again[inverse[faces]]
+    snapped = _snap(vertices, MERGE_TOL)
+    if snapped is not vertices:  # values were chained: vertices may have become equal
+        vertices, again = _merge_exact(snapped)
+        inverse = again[inverse]
+    faces = inverse[faces]
     _check_solid(path, vertices)
 
     degenerate = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
@@ -399,26 +411,30 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     CAD exporters write a vertex shared by several triangles as 0 in one and 1e-17 in
     another; after snapping, vertices closer than the tolerance in every coordinate are
     bitwise equal.  Chaining per axis has no cell boundaries to straddle, and float32
-    coordinates are never that close except near zero.
+    coordinates are never that close except near zero.  Returns ``vertices`` itself when
+    no two values of any axis are that close (nothing to chain).
     """
-    size = 0.0
-    if len(vertices):
-        lo, hi = bounds(vertices)
-        size = float(np.linalg.norm(hi - lo))
-    out = np.empty_like(vertices)
+    if not len(vertices):
+        return vertices
+    columns = np.sort(np.ascontiguousarray(vertices.T), axis=1)  # each axis's values, ascending
+    size = float(np.linalg.norm(columns[:, -1] - columns[:, 0]))
+    gaps = np.diff(columns, axis=1)
+    # An axis has values to chain when two distinct ones are no more than the tolerance apart.
+    close = np.any((gaps > 0) & ~(gaps > tol * size), axis=1).tolist()
+    out = None
     for k in range(3):
-        column = np.sort(vertices[:, k])
-        distinct = column[np.concatenate([[True], column[1:] != column[:-1]])]
-        if np.all(np.diff(distinct) > tol * size):  # no two values to chain: kept as they are
-            out[:, k] = vertices[:, k]
+        if not close[k]:  # no two values to chain: kept as they are
             continue
-        values, inverse = np.unique(vertices[:, k], return_inverse=True)
+        if out is None:
+            out = vertices.copy()
+        values = columns[k][np.concatenate([[True], gaps[k] > 0])]  # np.unique's, from the sort above
+        inverse = np.searchsorted(values, vertices[:, k])  # each value's own: they are all there
         chain = np.concatenate([[0], np.cumsum(np.diff(values) > tol * size)])
         nearest_zero = np.lexsort((np.abs(values), chain))
         starts = np.flatnonzero(np.concatenate([[True], np.diff(chain[nearest_zero]) > 0]))
         rep = values[nearest_zero[starts]]
-        out[:, k] = rep[chain][inverse.ravel()]
-    return out
+        out[:, k] = rep[chain][inverse]
+    return vertices if out is None else out
 
 
 def _lexsort_groups(keys):
