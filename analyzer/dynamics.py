@@ -78,6 +78,7 @@ class RigidPart:
     beta, rot: angle between the faces' normals and the rotation (body frame) taking n_src
                to n_dst about the edge (it carries G and D from src to dst).
     wc, wa, wb: V_d(psi) = -G . (wc + cos(psi) wa + sin(psi) wb).
+    w:         (k, 3, 3) the rows wa, wb, wc of every edge (one gather for all three).
     inertia:   I_d, moment of inertia per unit mass about the edge's line.
     pivot, keep: per incoming motion m (m < k: falling over edge m onto dst[m]; m >= k:
                rocking back from edge m - k onto src[m - k]), the new pivot edge (-1 if
@@ -100,6 +101,7 @@ class RigidPart:
     wc: np.ndarray
     wa: np.ndarray
     wb: np.ndarray
+    w: np.ndarray
     inertia: np.ndarray
     pivot: np.ndarray
     keep: np.ndarray
@@ -151,6 +153,7 @@ def rigid_part(faces: Faces, com, gyration, restitution: float = RESTITUTION, st
     pivot, keep = _impacts(src, dst, first, u, vel, J, inertia, restitution)
     part = RigidPart(normals=normals, height=height, foot=foot, src=src, dst=dst, first=first, ends=ends,
                      outward=outward, dist=dist, beta=beta, cos_beta=np.cos(beta), sin_beta=np.sin(beta), rot=_rotations(u, beta), wc=wc, wa=wa, wb=wb,
+                     w=np.stack([wa, wb, wc], axis=1),
                      inertia=inertia, pivot=pivot, keep=keep, restitution=float(restitution),
                      size=faces.size, tol=stable_tol * faces.size)
     for name in part.__dataclass_fields__:
@@ -221,8 +224,9 @@ def _first_best(values, pid, starts, n, largest: bool):
     """Per particle, the best value over its slice and the position achieving it first."""
     best = (np.maximum if largest else np.minimum).reduceat(values, starts)
     hit = np.flatnonzero(values == best[pid])
-    _, at = np.unique(pid[hit], return_index=True)
-    return best, hit[at]
+    first = np.ones(len(hit), dtype=bool)  # hit is sorted, so pid[hit] is: where it changes
+    first[1:] = pid[hit[1:]] != pid[hit[:-1]]
+    return best, hit[first]
 
 
 def ray(part: RigidPart, face, D):
@@ -242,10 +246,10 @@ def ray(part: RigidPart, face, D):
 
 def _heights(part: RigidPart, d, G):
     """(A, B, C) with V_d(psi) = C + A cos(psi) + B sin(psi) for weight directions G."""
-    A = -np.einsum("ij,ij->i", G, part.wa[d])
-    B = -np.einsum("ij,ij->i", G, part.wb[d])
-    C = -np.einsum("ij,ij->i", G, part.wc[d])
-    return A, B, C
+    # One einsum over the stacked rows: each dot product is the same sum of products as
+    # einsum("ij,ij->i", G, part.wa[d]) (tests/test_dynamic_fast_paths.py checks it bit for bit).
+    H = np.einsum("ij,ikj->ik", G, part.w[d])
+    return -H[:, 0], -H[:, 1], -H[:, 2]
 
 
 def barrier(part: RigidPart, d, G):
@@ -302,25 +306,45 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
     sig = np.array(sig, dtype=np.uint64)
     start_sig = sig.copy()
     phi = np.asarray(phi, dtype=np.float64)
-    tip = np.array(edge, dtype=np.int64)
     n = len(face)
-    motion = np.full(n, -1, dtype=np.int64)
-    energy = np.zeros(n)
     turned = np.zeros(n) if turned is None else np.array(turned, dtype=np.float64)
-    tips = np.zeros(n, dtype=np.int64)
-    impacts = np.zeros(n, dtype=np.int64)
     tumbled = np.zeros(n, dtype=bool)
-    active = np.ones(n, dtype=bool)
-    spent = ENERGY_TOL * part.size
     if visits is not None:
         visits.append((np.arange(n), face.copy()))
-    while active.any():
+    # The loop runs on rows of the particles still moving (particle ids ``ids``), compacted
+    # whenever half of them have stopped: a few parts rocking over a fillet's thin facets
+    # keep it going for hundreds of rounds after the rest are done.  Per row it keeps the
+    # weight direction G (it changes only when the part crosses an edge) and cos, sin of
+    # the fixed tilt, computed as ``weight`` does.  Until the first compaction the rows are
+    # the particles and the row arrays the outputs themselves.
+    ids = np.arange(n)
+    f, Dw, sw, tw = face, D, sig, turned
+    cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    Gw = cph * part.normals[f] + sph * Dw
+    tip = np.array(edge, dtype=np.int64)
+    motion = np.full(n, -1, dtype=np.int64)
+    energy = np.zeros(n)
+    tips = np.zeros(n, dtype=np.int64)
+    impacts = np.zeros(n, dtype=np.int64)
+    active = np.ones(n, dtype=bool)
+    degree = np.diff(part.first)
+    spent = ENERGY_TOL * part.size
+    while True:
+        live = np.flatnonzero(active)
+        if 2 * live.size <= active.size:
+            done = np.flatnonzero(~active)
+            at = ids[done]
+            face[at], D[at], sig[at], turned[at] = f[done], Dw[done], sw[done], tw[done]
+            if not live.size:
+                break
+            ids, f, Dw, Gw, sw, tw, cph, sph, tip, motion, energy, tips, impacts = (
+                x[live] for x in (ids, f, Dw, Gw, sw, tw, cph, sph, tip, motion, energy, tips, impacts))
+            active = np.ones(live.size, dtype=bool)
         # At rest: stays, or tips over the edge with the largest angular acceleration.
         rest = np.flatnonzero(active & (motion < 0) & (tip < 0))
         if rest.size:
-            G = weight(part, face[rest], phi[rest], D[rest])
-            pid, e, starts = _expand(part, face[rest])
-            slope = -np.einsum("ij,ij->i", G[pid], part.wb[e])  # V_e'(0)
+            pid, e, starts = _expand(part, f[rest])
+            slope = -np.einsum("ij,ij->i", Gw[rest[pid]], part.wb[e])  # V_e'(0)
             accel = np.where(slope < -part.tol, -slope / part.inertia[e], -np.inf)
             best, at = _first_best(accel, pid, starts, rest.size, largest=True)
             falls = np.isfinite(best)
@@ -330,13 +354,12 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
         go = np.flatnonzero(active & (tip >= 0))
         if go.size:
             d = tip[go]
-            G = weight(part, face[go], phi[go], D[go])
-            _, drop = barrier(part, d, G)
+            _, drop = barrier(part, d, Gw[go])
             energy[go] = np.maximum(drop, 0.0)
-            _cross(part, go, d, face, D, motion, turned, tips, impacts)
+            _cross(part, go, d, f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
             if visits is not None:
-                visits.append((go, face[go].copy()))
-            sig[go] = _mix(sig[go], 1, d)
+                visits.append((ids[go], f[go].copy()))
+            sw[go] = _mix(sw[go], 1, d)
             tip[go] = -1
         # Landings: impact, then over the new pivot or back onto the face.
         moving = np.flatnonzero(active & (motion >= 0))
@@ -348,30 +371,28 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
             # The pivot after a rock-back depends only on the last pivot, so once more
             # pivots than the face has edges were tried, one repeated: from there the
             # sequence cycles with ever less energy and never goes over (exact).
-            degree = part.first[face[moving] + 1] - part.first[face[moving]]
-            still = (piv < 0) | (kept <= spent) | (impacts[moving] > degree)
+            still = (piv < 0) | (kept <= spent) | (impacts[moving] > degree[f[moving]])
             motion[moving[still]] = -1
             go_on = moving[~still]
             piv, kept = piv[~still], kept[~still]
             if go_on.size:
-                G = weight(part, face[go_on], phi[go_on], D[go_on])
-                high, drop = barrier(part, piv, G)
+                high, drop = barrier(part, piv, Gw[go_on])
                 over = kept > high + spent
                 up = go_on[over]
                 energy[up] = kept[over] + drop[over]
-                _cross(part, up, piv[over], face, D, motion, turned, tips, impacts)
+                _cross(part, up, piv[over], f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
                 if visits is not None:
-                    visits.append((up, face[up].copy()))
-                sig[up] = _mix(sig[up], 2, piv[over])
+                    visits.append((ids[up], f[up].copy()))
+                sw[up] = _mix(sw[up], 2, piv[over])
                 back = go_on[~over]
                 energy[back] = kept[~over]
                 motion[back] = piv[~over] + part.k
                 # Energy never grows while it rocks on a face, so below every edge's
                 # barrier it can never leave: at rest now (exact; it saves the rocking).
-                low = _lowest_barrier(part, face[back], phi[back], D[back])
+                low = _lowest_barrier(part, f[back], Gw[back])
                 motion[back[kept[~over] <= low + spent]] = -1
-        away = active & ((turned >= TUMBLE_TURN) | (tips > MAX_TIPS))
-        tumbled |= away
+        away = active & ((tw >= TUMBLE_TURN) | (tips > MAX_TIPS))
+        tumbled[ids[away]] = True
         active &= ~away
     # Where it went is what matters, not how it got there: a part that rolls away has
     # only that in its signature.
@@ -379,18 +400,21 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
     return face, D, tumbled, sig, turned
 
 
-def _lowest_barrier(part, face, phi, D):
-    """Per particle, the smallest barrier over its face's edges (0 if it is unstable)."""
+def _lowest_barrier(part, face, G):
+    """Per particle, the smallest barrier over its face's edges (0 if it is unstable) for
+    weight directions G."""
     pid, e, starts = _expand(part, face)
-    G = weight(part, face, phi, D)
     high, _ = barrier(part, e, G[pid])
     return np.minimum.reduceat(high, starts)
 
 
-def _cross(part, idx, d, face, D, motion, turned, tips, impacts):
-    """Particles ``idx`` turn over edges d onto dst[d] (state updated in place)."""
-    D[idx] = np.einsum("pij,pj->pi", part.rot[d], D[idx])
-    face[idx] = part.dst[d]
+def _cross(part, idx, d, face, D, G, cos_phi, sin_phi, motion, turned, tips, impacts):
+    """Rows ``idx`` turn over edges d onto dst[d] (state updated in place; G recomputed
+    from the new face and D as ``weight`` does, with cos_phi, sin_phi (p, 1))."""
+    turned_D = np.einsum("pij,pj->pi", part.rot[d], D[idx])
+    D[idx] = turned_D
+    face[idx] = to = part.dst[d]
+    G[idx] = cos_phi[idx] * part.normals[to] + sin_phi[idx] * turned_D
     motion[idx] = d
     turned[idx] += part.beta[d]
     tips[idx] += 1

@@ -1,0 +1,107 @@
+"""The dynamic model's fast paths, bit for bit against the plain computation: the stacked
+dot products of ``dynamics._heights``, and every particle's result being its own whatever
+the batch (``settle`` compacts its rows as particles stop, ``sweep.simulate`` descends only
+the stages that did not roll away).  On the filleted idler riser, where a part rocks over
+the fillet's thin facets for hundreds of rounds after the others have stopped."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from analyzer import analyze_part
+from analyzer import dynamics as dy
+from analyzer import sweep
+from analyzer.mass import gyration
+
+MESHES = Path(__file__).parent / "meshes"
+
+
+def same(a, b) -> bool:
+    """Equal bit for bit (so -0.0 differs from 0.0, and NaN equals itself)."""
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+@pytest.fixture(scope="module")
+def idler():
+    plan = analyze_part(MESHES / "idler_riser.STL")
+    J = gyration(trimesh.load(MESHES / "idler_riser.STL"), plan.faces)[0]
+    return dy.rigid_part(plan.faces, plan.com, J), np.flatnonzero(plan.hierarchy.resting)
+
+
+def test_heights_are_the_separate_dot_products(idler):
+    part, _ = idler
+    rng = np.random.default_rng(0)
+    for p in (1, 2, 3, 5, 17, 1000):
+        d = rng.integers(0, part.k, p)
+        G = rng.normal(size=(p, 3))
+        G[rng.random((p, 3)) < 0.1] = 0.0
+        A, B, C = dy._heights(part, d, G)
+        for got, w in ((A, part.wa), (B, part.wb), (C, part.wc)):
+            assert same(got, -np.einsum("ij,ij->i", G, w[d]))
+
+
+def first_tips(part, resting, per_face: int):
+    """Start face, downhill direction, tilt and edge of the first tip of a rise, for
+    ``per_face`` evenly spaced directions of every resting face."""
+    face, D = [], []
+    for f in resting.tolist():
+        basis, psi = sweep.directions(part, f)
+        psi = psi[:: len(psi) // per_face]
+        face.append(np.full(len(psi), f))
+        D.append(np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1])
+    face, D = np.concatenate(face), np.concatenate(D)
+    t_out, e_out, _, _ = dy.ray(part, face, D)
+    tilt = np.arctan2(t_out, part.height[face])
+    up = tilt < dy.HALF_PI
+    return face[up], D[up], tilt[up], e_out[up]
+
+
+def test_settle_of_a_batch_is_each_particle_alone(idler):
+    part, resting = idler
+    face, D, tilt, edge = first_tips(part, resting, 16)
+    sig = np.arange(len(face), dtype=np.uint64) * np.uint64(7919)
+    turned = np.linspace(0.0, 1.0, len(face))
+    visits = []
+    batch = dy.settle(part, face, D, tilt, edge, sig, turned, visits)
+    tumbled = batch[2]
+    assert tumbled.any() and not tumbled.all()  # rows stop at very different rounds
+    for i in range(len(face)):
+        alone = []
+        one = dy.settle(part, face[i:i + 1], D[i:i + 1], tilt[i:i + 1], edge[i:i + 1], sig[i:i + 1],
+                        turned[i:i + 1], alone)
+        for a, b in zip(batch, one):
+            assert same(a[i:i + 1], b)
+        assert ({int(f) for ids, fs in visits for p, f in zip(ids.tolist(), fs.tolist()) if p == i}
+                == {int(f) for _, fs in alone for f in fs.tolist()})
+
+
+@pytest.mark.parametrize("descents_roll", [False, True])
+def test_simulate_of_a_batch_is_its_samples(idler, monkeypatch, descents_roll):
+    """With ``descents_roll`` every descent also reports its start face as rolled over (on
+    the idler none rolls away), so the rows of the descents, which skip the stages that
+    rolled away on the rise, must find their stages."""
+    if descents_roll:
+        real = sweep.descend
+
+        def descend(part, face, D, phi, loops=None):
+            out = real(part, face, D, phi, loops)
+            loops.append((np.arange(len(face)), np.array(face)))
+            return out
+
+        monkeypatch.setattr(sweep, "descend", descend)
+    part, resting = idler
+    bases, face, psi = {}, [], []
+    for f in resting.tolist():
+        bases[f], p = sweep.directions(part, f)
+        face.append(np.full(6, f))
+        psi.append(p[:: len(p) // 6][:6])
+    face, psi = np.concatenate(face), np.concatenate(psi)
+    whole = sweep.simulate(part, face, psi, bases)
+    assert (whole.stage_final == sweep.ROLLS_AWAY).any() and (whole.stage_final != sweep.ROLLS_AWAY).any()
+    last = np.r_[whole.stage_of[1:] != whole.stage_of[:-1], True]
+    assert last[whole.away_row].all() != descents_roll
+    apart = sweep._concat([sweep.simulate(part, face[i:i + 1], psi[i:i + 1], bases) for i in range(len(face))])
+    for name in whole.__dataclass_fields__:
+        assert same(getattr(whole, name), getattr(apart, name)), name
