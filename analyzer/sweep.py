@@ -104,18 +104,19 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
     B = np.stack([bases[f] for f in face.tolist()]) if len(face) else np.zeros((0, 2, 3))
     D = np.cos(psi)[:, None] * B[:, 0] + np.sin(psi)[:, None] * B[:, 1]
     up = rise(part, face, D)
+    # A stage whose rise rolls the part away ends there (ROLLS_AWAY): only the others descend.
+    down = np.flatnonzero(~up.tumbled)
+    final = np.full(len(up.pid), ROLLS_AWAY, dtype=np.int64)
+    desc = np.zeros(len(up.pid), dtype=np.uint64)
     loops = []
-    final, desc = descend(part, up.face, up.D, up.phi, loops)
-    final[up.tumbled] = ROLLS_AWAY
-    desc[up.tumbled] = 0
+    final[down], desc[down] = descend(part, up.face[down], up.D[down], up.phi[down], loops)
     # The faces rolled over: the rise's (by particle, on its last row) or the descent's.
     down_row, down_face = face_pairs(loops)
-    keep = ~up.tumbled[down_row]
     tumbled_row = np.flatnonzero(up.tumbled)
     row_of = np.full(len(face), -1, dtype=np.int64)
     row_of[up.pid[tumbled_row]] = tumbled_row
-    away_row = np.concatenate([row_of[up.loop_pid], down_row[keep]])
-    away_face = np.concatenate([up.loop_face, down_face[keep]])
+    away_row = np.concatenate([row_of[up.loop_pid], down[down_row]])
+    away_face = np.concatenate([up.loop_face, down_face])
     by_row = np.lexsort((away_face, away_row))
     # The sample's signature: its rise's, then each stage's descent's, in order.
     sig = up.sig.copy()
