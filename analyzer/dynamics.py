@@ -83,6 +83,7 @@ class RigidPart:
     pivot, keep: per incoming motion m (m < k: falling over edge m onto dst[m]; m >= k:
                rocking back from edge m - k onto src[m - k]), the new pivot edge (-1 if
                none lifts) and the fraction of kinetic energy kept.
+    lossy:     every keep <= 1 (no impact adds energy; only rounding could break it).
     """
 
     normals: np.ndarray
@@ -105,6 +106,7 @@ class RigidPart:
     inertia: np.ndarray
     pivot: np.ndarray
     keep: np.ndarray
+    lossy: bool
     restitution: float
     size: float
     tol: float
@@ -154,7 +156,7 @@ def rigid_part(faces: Faces, com, gyration, restitution: float = RESTITUTION, st
     part = RigidPart(normals=normals, height=height, foot=foot, src=src, dst=dst, first=first, ends=ends,
                      outward=outward, dist=dist, beta=beta, cos_beta=np.cos(beta), sin_beta=np.sin(beta), rot=_rotations(u, beta), wc=wc, wa=wa, wb=wb,
                      w=np.stack([wa, wb, wc], axis=1),
-                     inertia=inertia, pivot=pivot, keep=keep, restitution=float(restitution),
+                     inertia=inertia, pivot=pivot, keep=keep, lossy=bool(np.all(keep <= 1.0)), restitution=float(restitution),
                      size=faces.size, tol=stable_tol * faces.size)
     for name in part.__dataclass_fields__:
         value = getattr(part, name)
@@ -389,8 +391,13 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
                 motion[back] = piv[~over] + part.k
                 # Energy never grows while it rocks on a face, so below every edge's
                 # barrier it can never leave: at rest now (exact; it saves the rocking).
-                low = _lowest_barrier(part, f[back], Gw[back])
-                motion[back[kept[~over] <= low + spent]] = -1
+                # With no impact keeping more than all (part.lossy) it would come to rest
+                # on this face all the same, having crossed nothing (the same result), and
+                # the face's barriers cost more than the rocking: most rock-backs go on
+                # over an edge.
+                if not part.lossy:
+                    low = _lowest_barrier(part, f[back], Gw[back])
+                    motion[back[kept[~over] <= low + spent]] = -1
         away = active & ((tw >= TUMBLE_TURN) | (tips > MAX_TIPS))
         tumbled[ids[away]] = True
         active &= ~away

@@ -1,8 +1,10 @@
 """The dynamic model's fast paths, bit for bit against the plain computation: the stacked
-dot products of ``dynamics._heights``, and every particle's result being its own whatever
-the batch (``settle`` compacts its rows as particles stop, ``sweep.simulate`` descends only
-the stages that did not roll away).  On the filleted idler riser, where a part rocks over
+dot products of ``dynamics._heights``, a part whose impacts never add energy left to rock
+to rest rather than stopped by its face's lowest barrier, and every particle's result
+being its own whatever the batch (``settle`` compacts its rows as particles stop,
+``sweep.simulate`` descends only the stages that did not roll away).  On the filleted idler riser, where a part rocks over
 the fillet's thin facets for hundreds of rounds after the others have stopped."""
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +42,26 @@ def test_heights_are_the_separate_dot_products(idler):
         A, B, C = dy._heights(part, d, G)
         for got, w in ((A, part.wa), (B, part.wb), (C, part.wc)):
             assert same(got, -np.einsum("ij,ij->i", G, w[d]))
+
+
+def test_rocking_to_rest_is_stopping_below_the_lowest_barrier(idler):
+    """``lossy`` (no impact keeps more than all) skips the lowest-barrier stop: the rise and
+    every descent as with it."""
+    part, resting = idler
+    assert part.lossy
+    stops = dataclasses.replace(part, lossy=False)
+    face, D = [], []
+    for f in resting.tolist():
+        basis, psi = sweep.directions(part, f)
+        psi = psi[:: len(psi) // 12]
+        face.append(np.full(len(psi), f))
+        D.append(np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1])
+    face, D = np.concatenate(face), np.concatenate(D)
+    fast, plain = dy.rise(part, face, D), dy.rise(stops, face, D)
+    for name in fast.__dataclass_fields__:
+        assert same(getattr(fast, name), getattr(plain, name)), name
+    for a, b in zip(dy.descend(part, fast.face, fast.D, fast.phi), dy.descend(stops, fast.face, fast.D, fast.phi)):
+        assert same(a, b)
 
 
 def first_tips(part, resting, per_face: int):
