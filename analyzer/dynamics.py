@@ -61,6 +61,8 @@ MAX_TIPS = 256
 SAME_TILT = 1e-9
 #: Energies below this fraction of the part's size (per unit weight) are spent.
 ENERGY_TOL = 1e-9
+#: Arrays of visited faces ``rise`` holds before it drops those of rows that stopped.
+VISITS_HELD = 1000
 
 _FNV = np.uint64(0x100000001B3)
 
@@ -304,44 +306,80 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
     total angle turned at this tilt (``turned``: what it turned before).  ``visits``, if
     given, gets (particles, faces) pairs: every face each particle was on."""
     face = np.array(face, dtype=np.int64)
-    D = np.array(D, dtype=np.float64)
-    sig = np.array(sig, dtype=np.uint64)
-    start_sig = sig.copy()
-    phi = np.asarray(phi, dtype=np.float64)
     n = len(face)
-    turned = np.zeros(n) if turned is None else np.array(turned, dtype=np.float64)
+    turned = np.zeros(n) if turned is None else turned
+    out_face, out_D, out_sig, out_turned = face.copy(), np.zeros((n, 3)), np.zeros(n, dtype=np.uint64), np.zeros(n)
     tumbled = np.zeros(n, dtype=bool)
-    if visits is not None:
-        visits.append((np.arange(n), face.copy()))
-    # The loop runs on rows of the particles still moving (particle ids ``ids``), compacted
-    # whenever half of them have stopped: a few parts rocking over a fillet's thin facets
-    # keep it going for hundreds of rounds after the rest are done.  Per row it keeps the
-    # weight direction G (it changes only when the part crosses an edge) and cos, sin of
-    # the fixed tilt, computed as ``weight`` does.  Until the first compaction the rows are
-    # the particles and the row arrays the outputs themselves.
-    ids = np.arange(n)
-    f, Dw, sw, tw = face, D, sig, turned
-    cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
-    Gw = cph * part.normals[f] + sph * Dw
-    tip = np.array(edge, dtype=np.int64)
-    motion = np.full(n, -1, dtype=np.int64)
-    energy = np.zeros(n)
-    tips = np.zeros(n, dtype=np.int64)
-    impacts = np.zeros(n, dtype=np.int64)
-    active = np.ones(n, dtype=bool)
-    degree = np.diff(part.first)
-    spent = ENERGY_TOL * part.size
-    while True:
-        live = np.flatnonzero(active)
-        if 2 * live.size <= active.size:
-            done = np.flatnonzero(~active)
-            at = ids[done]
-            face[at], D[at], sig[at], turned[at] = f[done], Dw[done], sw[done], tw[done]
-            if not live.size:
-                break
-            ids, f, Dw, Gw, sw, tw, cph, sph, tip, motion, energy, tips, impacts = (
-                x[live] for x in (ids, f, Dw, Gw, sw, tw, cph, sph, tip, motion, energy, tips, impacts))
-            active = np.ones(live.size, dtype=bool)
+    rows = Settling(part, visits)
+    rows.add(np.arange(n), face, D, phi, edge, sig, turned)
+    while rows.size:
+        i, f, d, tb, s, t = rows.step()
+        out_face[i], out_D[i], tumbled[i], out_sig[i], out_turned[i] = f, d, tb, s, t
+    return out_face, out_D, tumbled, out_sig, out_turned
+
+
+class Settling:
+    """Particles settling at their fixed tilts (``settle``), one round of events a
+    ``step``: particles may be added between steps, so a caller can start a particle's
+    next stage as soon as it rests instead of waiting for the slowest (a part rocking over
+    a fillet's thin facets keeps going for hundreds of rounds after the others stopped).
+    Every particle's events are those ``settle`` gives it alone.
+
+    The rows are compacted whenever half of them have stopped.  Per row it keeps the
+    weight direction G (it changes only when the part crosses an edge) and cos, sin of the
+    fixed tilt, computed as ``weight`` does.  ``visits``, if given, gets (ids, faces) pairs:
+    every face each row was on, by the caller's ids."""
+
+    def __init__(self, part: RigidPart, visits: list | None = None):
+        self.part, self.visits = part, visits
+        self.degree = np.diff(part.first)
+        self.spent = ENERGY_TOL * part.size
+        z = np.zeros(0)
+        self.ids, self.face, self.tip, self.motion = (np.zeros(0, dtype=np.int64) for _ in range(4))
+        self.tips, self.impacts = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        self.D, self.G, self.cph, self.sph = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 1)), np.zeros((0, 1))
+        self.sig, self.start_sig = np.zeros(0, dtype=np.uint64), np.zeros(0, dtype=np.uint64)
+        self.energy, self.turned = z, z.copy()
+        self.active = np.zeros(0, dtype=bool)
+        self.size = 0  # active rows
+
+    _ROWS = ("ids", "face", "tip", "motion", "tips", "impacts", "D", "G", "cph", "sph", "sig", "start_sig",
+             "energy", "turned", "active")
+
+    def add(self, ids, face, D, phi, edge, sig, turned):
+        """New rows: caller's ``ids``, tipping from rest over ``edge`` (or at rest where
+        edge < 0) at tilt ``phi`` on ``face`` with downhill D, signature ``sig`` and the
+        angle ``turned`` at this tilt so far."""
+        n = len(ids)
+        face = np.array(face, dtype=np.int64)
+        D = np.array(D, dtype=np.float64)
+        phi = np.asarray(phi, dtype=np.float64)
+        cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        sig = np.array(sig, dtype=np.uint64)
+        new = dict(ids=np.asarray(ids, dtype=np.int64), face=face, tip=np.array(edge, dtype=np.int64),
+                   motion=np.full(n, -1, dtype=np.int64), tips=np.zeros(n, dtype=np.int64),
+                   impacts=np.zeros(n, dtype=np.int64), D=D, G=cph * self.part.normals[face] + sph * D,
+                   cph=cph, sph=sph, sig=sig, start_sig=sig.copy(), energy=np.zeros(n),
+                   turned=np.array(turned, dtype=np.float64), active=np.ones(n, dtype=bool))
+        for name in self._ROWS:
+            old = getattr(self, name)
+            setattr(self, name, new[name] if not len(old) else np.concatenate([old, new[name]]))
+        self.size += n
+        if self.visits is not None:
+            self.visits.append((new["ids"], face.copy()))
+
+    def step(self):
+        """One round of events for every active row.  Returns (ids, face, D, tumbled, sig,
+        turned) of the rows that stopped in it (``settle``'s results for them)."""
+        part, spent = self.part, self.spent
+        if 2 * self.size <= len(self.active):
+            live = np.flatnonzero(self.active)
+            for name in self._ROWS:
+                setattr(self, name, getattr(self, name)[live])
+        ids, f, Dw, Gw, sw, tw = self.ids, self.face, self.D, self.G, self.sig, self.turned
+        cph, sph, tip, motion, energy, tips, impacts = self.cph, self.sph, self.tip, self.motion, self.energy, self.tips, self.impacts
+        active, visits = self.active, self.visits
+        stopped = []
         # At rest: stays, or tips over the edge with the largest angular acceleration.
         rest = np.flatnonzero(active & (motion < 0) & (tip < 0))
         if rest.size:
@@ -351,6 +389,7 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
             best, at = _first_best(accel, pid, starts, rest.size, largest=True)
             falls = np.isfinite(best)
             tip[rest[falls]] = e[at[falls]]
+            stopped.append(rest[~falls])
             active[rest[~falls]] = False
         # Tips from rest.
         go = np.flatnonzero(active & (tip >= 0))
@@ -373,7 +412,7 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
             # The pivot after a rock-back depends only on the last pivot, so once more
             # pivots than the face has edges were tried, one repeated: from there the
             # sequence cycles with ever less energy and never goes over (exact).
-            still = (piv < 0) | (kept <= spent) | (impacts[moving] > degree[f[moving]])
+            still = (piv < 0) | (kept <= spent) | (impacts[moving] > self.degree[f[moving]])
             motion[moving[still]] = -1
             go_on = moving[~still]
             piv, kept = piv[~still], kept[~still]
@@ -398,13 +437,17 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
                 if not part.lossy:
                     low = _lowest_barrier(part, f[back], Gw[back])
                     motion[back[kept[~over] <= low + spent]] = -1
-        away = active & ((tw >= TUMBLE_TURN) | (tips > MAX_TIPS))
-        tumbled[ids[away]] = True
-        active &= ~away
-    # Where it went is what matters, not how it got there: a part that rolls away has
-    # only that in its signature.
-    sig[tumbled] = _mix(start_sig[tumbled], 4, np.zeros(int(tumbled.sum()), dtype=np.int64))
-    return face, D, tumbled, sig, turned
+        away = np.flatnonzero(active & ((tw >= TUMBLE_TURN) | (tips > MAX_TIPS)))
+        active[away] = False
+        rows = np.concatenate(stopped + [away])
+        self.size -= len(rows)
+        tumbled = np.zeros(len(rows), dtype=bool)
+        tumbled[len(rows) - len(away):] = True
+        # Where it went is what matters, not how it got there: a part that rolls away has
+        # only that in its signature.
+        out_sig = sw[rows]
+        out_sig[tumbled] = _mix(self.start_sig[away], 4, np.zeros(len(away), dtype=np.int64))
+        return ids[rows], f[rows], Dw[rows], tumbled, out_sig, tw[rows]
 
 
 def _lowest_barrier(part, face, G):
@@ -459,34 +502,59 @@ def rise(part: RigidPart, face, D, max_stages: int | None = None) -> Rise:
     phi = np.zeros(n)
     sig = np.zeros(n, dtype=np.uint64)
     turned = np.zeros(n)  # at the current tilt, over its stages: a part that keeps tipping rolls away
+    stage = np.zeros(n, dtype=np.int64)
     out = [(np.arange(n), phi.copy(), face.copy(), D.copy(), np.zeros(n, dtype=bool))]
-    alive = np.arange(n)
-    stage = 0
-    loops = []
-    while alive.size and stage < limit:
-        stage += 1
-        t_out, e_out, _, _ = ray(part, face[alive], D[alive])
-        tilt = np.maximum(np.arctan2(t_out, part.height[face[alive]]), phi[alive])
-        up = tilt < HALF_PI
-        alive, tilt, e_out = alive[up], tilt[up], e_out[up]
-        if not alive.size:
+    # Each particle starts its next stage as soon as its last one is over (stages of
+    # different particles overlap; each particle's are those of a rise of it alone).  Its
+    # stage s settles as row s + (limit + 1) * particle; the faces rows visited are kept
+    # until they stop, those of rows that rolled away going to ``loops``.
+    visits, loops, away = [], [], []
+    rows = Settling(part, visits)
+    ready = np.arange(n)
+    while True:
+        ready = ready[stage[ready] < limit]
+        if ready.size:
+            t_out, e_out, _, _ = ray(part, face[ready], D[ready])
+            tilt = np.maximum(np.arctan2(t_out, part.height[face[ready]]), phi[ready])
+            up = tilt < HALF_PI
+            ready, tilt, e_out = ready[up], tilt[up], e_out[up]
+            stage[ready] += 1
+            turned[ready[tilt > phi[ready] + SAME_TILT]] = 0.0
+            phi[ready] = tilt
+            if ready.size:
+                rows.add(ready * (limit + 1) + stage[ready], face[ready], D[ready], tilt, e_out, sig[ready],
+                         turned[ready])
+        if not rows.size:
             break
-        turned[alive[tilt > phi[alive] + SAME_TILT]] = 0.0
-        phi[alive] = tilt
-        visits = []
-        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_out, sig[alive], turned[alive], visits)
-        face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
-        out.append((alive.copy(), tilt.copy(), f, d, tumbled))
-        loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
-        alive = alive[~tumbled]
-    if alive.size and max_stages is None:
-        # Still tipping after MAX_TIPS stages: it rolls away from the last one on.
-        out[-1][4][np.isin(out[-1][0], alive)] = True
+        row, f, d, tumbled, s, t = rows.step()
+        p = row // (limit + 1)
+        face[p], D[p], sig[p], turned[p] = f, d, s, t
+        out.append((p, phi[p], f, d, tumbled))
+        away.append(row[tumbled])
+        ready = p[~tumbled]
+        if max_stages is None:
+            # Still tipping after MAX_TIPS stages: it rolls away from the last one on.
+            tumbled[~tumbled & (stage[p] >= limit)] = True
+        if len(visits) > VISITS_HELD or not rows.size:
+            _keep_visits(visits, loops, away, rows, limit + 1)
     pid, ph, fc, dd, tb = (np.concatenate(x) for x in zip(*out))
     order = np.lexsort((ph, pid))
     loop_pid, loop_face = face_pairs(loops)
     return Rise(pid=pid[order], phi=ph[order], face=fc[order], D=dd[order], tumbled=tb[order], sig=sig,
                 loop_pid=loop_pid, loop_face=loop_face)
+
+
+def _keep_visits(visits: list, loops: list, away: list, rows: Settling, per: int) -> None:
+    """Of the (row, face) visits so far: those of the rows in ``away`` (they stopped by
+    rolling away) go to ``loops`` as (particle, face), row // per; those of rows still
+    settling stay; the others are dropped (in place; ``away`` emptied)."""
+    row = np.concatenate([i for i, _ in visits])
+    fc = np.concatenate([x for _, x in visits])
+    gone = np.isin(row, np.concatenate(away))
+    loops[:] = [face_pairs(loops + [(row[gone] // per, fc[gone])])]
+    keep = np.isin(row, rows.ids[rows.active])
+    visits[:] = [(row[keep], fc[keep])]
+    away.clear()
 
 
 def face_pairs(pairs: list) -> tuple:

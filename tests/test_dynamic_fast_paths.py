@@ -1,8 +1,9 @@
 """The dynamic model's fast paths, bit for bit against the plain computation: the stacked
 dot products of ``dynamics._heights``, a part whose impacts never add energy left to rock
 to rest rather than stopped by its face's lowest barrier, and every particle's result
-being its own whatever the batch (``settle`` compacts its rows as particles stop,
-``sweep.simulate`` descends only the stages that did not roll away).  On the filleted idler riser, where a part rocks over
+being its own whatever the batch (``settle`` compacts its rows as particles stop, ``rise``
+starts a particle's next stage while others still settle, ``sweep.simulate`` descends only
+the stages that did not roll away).  On the filleted idler riser, where a part rocks over
 the fillet's thin facets for hundreds of rounds after the others have stopped."""
 import dataclasses
 from pathlib import Path
@@ -62,6 +63,64 @@ def test_rocking_to_rest_is_stopping_below_the_lowest_barrier(idler):
         assert same(getattr(fast, name), getattr(plain, name)), name
     for a, b in zip(dy.descend(part, fast.face, fast.D, fast.phi), dy.descend(stops, fast.face, fast.D, fast.phi)):
         assert same(a, b)
+
+
+def start_directions(part, resting, per_face: int):
+    face, D = [], []
+    for f in resting.tolist():
+        basis, psi = sweep.directions(part, f)
+        psi = psi[:: len(psi) // per_face][:per_face]
+        face.append(np.full(len(psi), f))
+        D.append(np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1])
+    return np.concatenate(face), np.concatenate(D)
+
+
+def rise_in_step(part, face, D):
+    """``dynamics.rise`` as every particle doing stage s together, stage after stage (the
+    plain computation: one ``settle`` a stage)."""
+    face, D = face.copy(), D.copy()
+    n = len(face)
+    phi, sig, turned = np.zeros(n), np.zeros(n, dtype=np.uint64), np.zeros(n)
+    out = [(np.arange(n), phi.copy(), face.copy(), D.copy(), np.zeros(n, dtype=bool))]
+    alive, stage, loops = np.arange(n), 0, []
+    while alive.size and stage < dy.MAX_TIPS:
+        stage += 1
+        t_out, e_out, _, _ = dy.ray(part, face[alive], D[alive])
+        tilt = np.maximum(np.arctan2(t_out, part.height[face[alive]]), phi[alive])
+        up = tilt < dy.HALF_PI
+        alive, tilt, e_out = alive[up], tilt[up], e_out[up]
+        if not alive.size:
+            break
+        turned[alive[tilt > phi[alive] + dy.SAME_TILT]] = 0.0
+        phi[alive] = tilt
+        visits = []
+        f, d, tumbled, s, t = dy.settle(part, face[alive], D[alive], tilt, e_out, sig[alive], turned[alive], visits)
+        face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
+        out.append((alive.copy(), tilt.copy(), f, d, tumbled))
+        loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
+        alive = alive[~tumbled]
+    if alive.size:
+        out[-1][4][np.isin(out[-1][0], alive)] = True
+    pid, ph, fc, dd, tb = (np.concatenate(x) for x in zip(*out))
+    order = np.lexsort((ph, pid))
+    loop_pid, loop_face = dy.face_pairs(loops)
+    return dy.Rise(pid=pid[order], phi=ph[order], face=fc[order], D=dd[order], tumbled=tb[order], sig=sig,
+                   loop_pid=loop_pid, loop_face=loop_face)
+
+
+@pytest.mark.parametrize("max_tips,held", [(dy.MAX_TIPS, dy.VISITS_HELD), (1, dy.VISITS_HELD), (dy.MAX_TIPS, 0)])
+def test_rise_is_stage_after_stage(idler, monkeypatch, max_tips, held):
+    """Also with particles still tipping after MAX_TIPS stages (they roll away from the
+    last), and with the visits of stopped rows dropped after every round."""
+    monkeypatch.setattr(dy, "MAX_TIPS", max_tips)
+    monkeypatch.setattr(dy, "VISITS_HELD", held)
+    part, resting = idler
+    face, D = start_directions(part, resting, 8)
+    fast, plain = dy.rise(part, face, D), rise_in_step(part, face, D)
+    assert fast.tumbled.any() and len(fast.loop_pid)
+    assert np.bincount(fast.pid).max() > max_tips or max_tips == dy.MAX_TIPS  # some reached the last stage
+    for name in fast.__dataclass_fields__:
+        assert same(getattr(fast, name), getattr(plain, name)), name
 
 
 def first_tips(part, resting, per_face: int):
