@@ -334,17 +334,22 @@ class Settling:
         self.part, self.visits = part, visits
         self.degree = np.diff(part.first)
         self.spent = ENERGY_TOL * part.size
-        z = np.zeros(0)
-        self.ids, self.face, self.tip, self.motion = (np.zeros(0, dtype=np.int64) for _ in range(4))
-        self.tips, self.impacts = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        self.D, self.G, self.cph, self.sph = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 1)), np.zeros((0, 1))
-        self.sig, self.start_sig = np.zeros(0, dtype=np.uint64), np.zeros(0, dtype=np.uint64)
-        self.energy, self.turned = z, z.copy()
-        self.active = np.zeros(0, dtype=bool)
+        # Row arrays with room to add rows in place (capacity doubles when full): adding a
+        # few rows a round must not copy all of them.
+        self._store = {name: np.zeros((0,) + shape, dtype=dtype) for name, (shape, dtype) in self._ROWS.items()}
+        self.rows = 0  # rows in use, active or not
         self.size = 0  # active rows
 
-    _ROWS = ("ids", "face", "tip", "motion", "tips", "impacts", "D", "G", "cph", "sph", "sig", "start_sig",
-             "energy", "turned", "active")
+    _ROWS = {"ids": ((), np.int64), "face": ((), np.int64), "tip": ((), np.int64), "motion": ((), np.int64),
+             "tips": ((), np.int64), "impacts": ((), np.int64), "D": ((3,), np.float64), "G": ((3,), np.float64),
+             "cph": ((1,), np.float64), "sph": ((1,), np.float64), "sig": ((), np.uint64),
+             "start_sig": ((), np.uint64), "energy": ((), np.float64), "turned": ((), np.float64),
+             "active": ((), bool)}
+
+    def __getattr__(self, name):
+        if name in Settling._ROWS:
+            return self._store[name][:self.rows]
+        raise AttributeError(name)
 
     def add(self, ids, face, D, phi, edge, sig, turned):
         """New rows: caller's ``ids``, tipping from rest over ``edge`` (or at rest where
@@ -356,26 +361,32 @@ class Settling:
         phi = np.asarray(phi, dtype=np.float64)
         cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
         sig = np.array(sig, dtype=np.uint64)
-        new = dict(ids=np.asarray(ids, dtype=np.int64), face=face, tip=np.array(edge, dtype=np.int64),
-                   motion=np.full(n, -1, dtype=np.int64), tips=np.zeros(n, dtype=np.int64),
-                   impacts=np.zeros(n, dtype=np.int64), D=D, G=cph * self.part.normals[face] + sph * D,
-                   cph=cph, sph=sph, sig=sig, start_sig=sig.copy(), energy=np.zeros(n),
-                   turned=np.array(turned, dtype=np.float64), active=np.ones(n, dtype=bool))
-        for name in self._ROWS:
-            old = getattr(self, name)
-            setattr(self, name, new[name] if not len(old) else np.concatenate([old, new[name]]))
+        new = dict(ids=ids, face=face, tip=edge, motion=-1, tips=0, impacts=0, D=D,
+                   G=cph * self.part.normals[face] + sph * D, cph=cph, sph=sph, sig=sig, start_sig=sig,
+                   energy=0.0, turned=turned, active=True)
+        end = self.rows + n
+        if end > len(self._store["ids"]):
+            cap = max(end, 2 * len(self._store["ids"]))
+            for name, old in self._store.items():
+                grown = np.zeros((cap,) + old.shape[1:], dtype=old.dtype)
+                grown[:self.rows] = old[:self.rows]
+                self._store[name] = grown
+        for name, value in new.items():
+            self._store[name][self.rows:end] = value
+        self.rows = end
         self.size += n
         if self.visits is not None:
-            self.visits.append((new["ids"], face.copy()))
+            self.visits.append((np.array(ids, dtype=np.int64), face.copy()))
 
     def step(self):
         """One round of events for every active row.  Returns (ids, face, D, tumbled, sig,
         turned) of the rows that stopped in it (``settle``'s results for them)."""
         part, spent = self.part, self.spent
-        if 2 * self.size <= len(self.active):
+        if 2 * self.size <= self.rows:
             live = np.flatnonzero(self.active)
-            for name in self._ROWS:
-                setattr(self, name, getattr(self, name)[live])
+            for x in self._store.values():
+                x[:len(live)] = x[live]
+            self.rows = len(live)
         ids, f, Dw, Gw, sw, tw = self.ids, self.face, self.D, self.G, self.sig, self.turned
         cph, sph, tip, motion, energy, tips, impacts = self.cph, self.sph, self.tip, self.motion, self.energy, self.tips, self.impacts
         active, visits = self.active, self.visits
@@ -551,7 +562,7 @@ def _keep_visits(visits: list, loops: list, away: list, rows: Settling, per: int
     row = np.concatenate([i for i, _ in visits])
     fc = np.concatenate([x for _, x in visits])
     gone = np.isin(row, np.concatenate(away))
-    loops[:] = [face_pairs(loops + [(row[gone] // per, fc[gone])])]
+    loops.append((row[gone] // per, fc[gone]))
     keep = np.isin(row, rows.ids[rows.active])
     visits[:] = [(row[keep], fc[keep])]
     away.clear()
