@@ -61,6 +61,8 @@ MAX_TIPS = 256
 SAME_TILT = 1e-9
 #: Energies below this fraction of the part's size (per unit weight) are spent.
 ENERGY_TOL = 1e-9
+#: Arrays of visited faces ``rise`` holds before it drops those of rows that stopped.
+VISITS_HELD = 1000
 
 _FNV = np.uint64(0x100000001B3)
 
@@ -78,10 +80,12 @@ class RigidPart:
     beta, rot: angle between the faces' normals and the rotation (body frame) taking n_src
                to n_dst about the edge (it carries G and D from src to dst).
     wc, wa, wb: V_d(psi) = -G . (wc + cos(psi) wa + sin(psi) wb).
+    w:         (k, 3, 3) the rows wa, wb, wc of every edge (one gather for all three).
     inertia:   I_d, moment of inertia per unit mass about the edge's line.
     pivot, keep: per incoming motion m (m < k: falling over edge m onto dst[m]; m >= k:
                rocking back from edge m - k onto src[m - k]), the new pivot edge (-1 if
                none lifts) and the fraction of kinetic energy kept.
+    lossy:     every keep <= 1 (no impact adds energy; only rounding could break it).
     """
 
     normals: np.ndarray
@@ -100,9 +104,11 @@ class RigidPart:
     wc: np.ndarray
     wa: np.ndarray
     wb: np.ndarray
+    w: np.ndarray
     inertia: np.ndarray
     pivot: np.ndarray
     keep: np.ndarray
+    lossy: bool
     restitution: float
     size: float
     tol: float
@@ -151,7 +157,8 @@ def rigid_part(faces: Faces, com, gyration, restitution: float = RESTITUTION, st
     pivot, keep = _impacts(src, dst, first, u, vel, J, inertia, restitution)
     part = RigidPart(normals=normals, height=height, foot=foot, src=src, dst=dst, first=first, ends=ends,
                      outward=outward, dist=dist, beta=beta, cos_beta=np.cos(beta), sin_beta=np.sin(beta), rot=_rotations(u, beta), wc=wc, wa=wa, wb=wb,
-                     inertia=inertia, pivot=pivot, keep=keep, restitution=float(restitution),
+                     w=np.stack([wa, wb, wc], axis=1),
+                     inertia=inertia, pivot=pivot, keep=keep, lossy=bool(np.all(keep <= 1.0)), restitution=float(restitution),
                      size=faces.size, tol=stable_tol * faces.size)
     for name in part.__dataclass_fields__:
         value = getattr(part, name)
@@ -221,8 +228,9 @@ def _first_best(values, pid, starts, n, largest: bool):
     """Per particle, the best value over its slice and the position achieving it first."""
     best = (np.maximum if largest else np.minimum).reduceat(values, starts)
     hit = np.flatnonzero(values == best[pid])
-    _, at = np.unique(pid[hit], return_index=True)
-    return best, hit[at]
+    first = np.ones(len(hit), dtype=bool)  # hit is sorted, so pid[hit] is: where it changes
+    first[1:] = pid[hit[1:]] != pid[hit[:-1]]
+    return best, hit[first]
 
 
 def ray(part: RigidPart, face, D):
@@ -242,10 +250,10 @@ def ray(part: RigidPart, face, D):
 
 def _heights(part: RigidPart, d, G):
     """(A, B, C) with V_d(psi) = C + A cos(psi) + B sin(psi) for weight directions G."""
-    A = -np.einsum("ij,ij->i", G, part.wa[d])
-    B = -np.einsum("ij,ij->i", G, part.wb[d])
-    C = -np.einsum("ij,ij->i", G, part.wc[d])
-    return A, B, C
+    # One einsum over the stacked rows: each dot product is the same sum of products as
+    # einsum("ij,ij->i", G, part.wa[d]) (tests/test_dynamic_fast_paths.py checks it bit for bit).
+    H = np.einsum("ij,ikj->ik", G, part.w[d])
+    return -H[:, 0], -H[:, 1], -H[:, 2]
 
 
 def barrier(part: RigidPart, d, G):
@@ -298,45 +306,112 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
     total angle turned at this tilt (``turned``: what it turned before).  ``visits``, if
     given, gets (particles, faces) pairs: every face each particle was on."""
     face = np.array(face, dtype=np.int64)
-    D = np.array(D, dtype=np.float64)
-    sig = np.array(sig, dtype=np.uint64)
-    start_sig = sig.copy()
-    phi = np.asarray(phi, dtype=np.float64)
-    tip = np.array(edge, dtype=np.int64)
     n = len(face)
-    motion = np.full(n, -1, dtype=np.int64)
-    energy = np.zeros(n)
-    turned = np.zeros(n) if turned is None else np.array(turned, dtype=np.float64)
-    tips = np.zeros(n, dtype=np.int64)
-    impacts = np.zeros(n, dtype=np.int64)
+    turned = np.zeros(n) if turned is None else turned
+    out_face, out_D, out_sig, out_turned = face.copy(), np.zeros((n, 3)), np.zeros(n, dtype=np.uint64), np.zeros(n)
     tumbled = np.zeros(n, dtype=bool)
-    active = np.ones(n, dtype=bool)
-    spent = ENERGY_TOL * part.size
-    if visits is not None:
-        visits.append((np.arange(n), face.copy()))
-    while active.any():
+    rows = Settling(part, visits)
+    rows.add(np.arange(n), face, D, phi, edge, sig, turned)
+    while rows.size:
+        i, f, d, tb, s, t = rows.step()
+        out_face[i], out_D[i], tumbled[i], out_sig[i], out_turned[i] = f, d, tb, s, t
+    return out_face, out_D, tumbled, out_sig, out_turned
+
+
+class Settling:
+    """Particles settling at their fixed tilts (``settle``), one round of events a
+    ``step``: particles may be added between steps, so a caller can start a particle's
+    next stage as soon as it rests instead of waiting for the slowest (a part rocking over
+    a fillet's thin facets keeps going for hundreds of rounds after the others stopped).
+    Every particle's events are those ``settle`` gives it alone.
+
+    The rows are compacted whenever half of them have stopped.  Per row it keeps the
+    weight direction G (it changes only when the part crosses an edge) and cos, sin of the
+    fixed tilt, computed as ``weight`` does.  ``visits``, if given, gets (ids, faces) pairs:
+    every face each row was on, by the caller's ids."""
+
+    def __init__(self, part: RigidPart, visits: list | None = None):
+        self.part, self.visits = part, visits
+        self.degree = np.diff(part.first)
+        self.spent = ENERGY_TOL * part.size
+        # Row arrays with room to add rows in place (capacity doubles when full): adding a
+        # few rows a round must not copy all of them.
+        self._store = {name: np.zeros((0,) + shape, dtype=dtype) for name, (shape, dtype) in self._ROWS.items()}
+        self.rows = 0  # rows in use, active or not
+        self.size = 0  # active rows
+
+    _ROWS = {"ids": ((), np.int64), "face": ((), np.int64), "tip": ((), np.int64), "motion": ((), np.int64),
+             "tips": ((), np.int64), "impacts": ((), np.int64), "D": ((3,), np.float64), "G": ((3,), np.float64),
+             "cph": ((1,), np.float64), "sph": ((1,), np.float64), "sig": ((), np.uint64),
+             "start_sig": ((), np.uint64), "energy": ((), np.float64), "turned": ((), np.float64),
+             "active": ((), bool)}
+
+    def __getattr__(self, name):
+        if name in Settling._ROWS:
+            return self._store[name][:self.rows]
+        raise AttributeError(name)
+
+    def add(self, ids, face, D, phi, edge, sig, turned):
+        """New rows: caller's ``ids``, tipping from rest over ``edge`` (or at rest where
+        edge < 0) at tilt ``phi`` on ``face`` with downhill D, signature ``sig`` and the
+        angle ``turned`` at this tilt so far."""
+        n = len(ids)
+        face = np.array(face, dtype=np.int64)
+        D = np.array(D, dtype=np.float64)
+        phi = np.asarray(phi, dtype=np.float64)
+        cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        sig = np.array(sig, dtype=np.uint64)
+        new = dict(ids=ids, face=face, tip=edge, motion=-1, tips=0, impacts=0, D=D,
+                   G=cph * self.part.normals[face] + sph * D, cph=cph, sph=sph, sig=sig, start_sig=sig,
+                   energy=0.0, turned=turned, active=True)
+        end = self.rows + n
+        if end > len(self._store["ids"]):
+            cap = max(end, 2 * len(self._store["ids"]))
+            for name, old in self._store.items():
+                grown = np.zeros((cap,) + old.shape[1:], dtype=old.dtype)
+                grown[:self.rows] = old[:self.rows]
+                self._store[name] = grown
+        for name, value in new.items():
+            self._store[name][self.rows:end] = value
+        self.rows = end
+        self.size += n
+        if self.visits is not None:
+            self.visits.append((np.array(ids, dtype=np.int64), face.copy()))
+
+    def step(self):
+        """One round of events for every active row.  Returns (ids, face, D, tumbled, sig,
+        turned) of the rows that stopped in it (``settle``'s results for them)."""
+        part, spent = self.part, self.spent
+        if 2 * self.size <= self.rows:
+            live = np.flatnonzero(self.active)
+            for x in self._store.values():
+                x[:len(live)] = x[live]
+            self.rows = len(live)
+        ids, f, Dw, Gw, sw, tw = self.ids, self.face, self.D, self.G, self.sig, self.turned
+        cph, sph, tip, motion, energy, tips, impacts = self.cph, self.sph, self.tip, self.motion, self.energy, self.tips, self.impacts
+        active, visits = self.active, self.visits
+        stopped = []
         # At rest: stays, or tips over the edge with the largest angular acceleration.
         rest = np.flatnonzero(active & (motion < 0) & (tip < 0))
         if rest.size:
-            G = weight(part, face[rest], phi[rest], D[rest])
-            pid, e, starts = _expand(part, face[rest])
-            slope = -np.einsum("ij,ij->i", G[pid], part.wb[e])  # V_e'(0)
+            pid, e, starts = _expand(part, f[rest])
+            slope = -np.einsum("ij,ij->i", Gw[rest[pid]], part.wb[e])  # V_e'(0)
             accel = np.where(slope < -part.tol, -slope / part.inertia[e], -np.inf)
             best, at = _first_best(accel, pid, starts, rest.size, largest=True)
             falls = np.isfinite(best)
             tip[rest[falls]] = e[at[falls]]
+            stopped.append(rest[~falls])
             active[rest[~falls]] = False
         # Tips from rest.
         go = np.flatnonzero(active & (tip >= 0))
         if go.size:
             d = tip[go]
-            G = weight(part, face[go], phi[go], D[go])
-            _, drop = barrier(part, d, G)
+            _, drop = barrier(part, d, Gw[go])
             energy[go] = np.maximum(drop, 0.0)
-            _cross(part, go, d, face, D, motion, turned, tips, impacts)
+            _cross(part, go, d, f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
             if visits is not None:
-                visits.append((go, face[go].copy()))
-            sig[go] = _mix(sig[go], 1, d)
+                visits.append((ids[go], f[go].copy()))
+            sw[go] = _mix(sw[go], 1, d)
             tip[go] = -1
         # Landings: impact, then over the new pivot or back onto the face.
         moving = np.flatnonzero(active & (motion >= 0))
@@ -348,49 +423,59 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
             # The pivot after a rock-back depends only on the last pivot, so once more
             # pivots than the face has edges were tried, one repeated: from there the
             # sequence cycles with ever less energy and never goes over (exact).
-            degree = part.first[face[moving] + 1] - part.first[face[moving]]
-            still = (piv < 0) | (kept <= spent) | (impacts[moving] > degree)
+            still = (piv < 0) | (kept <= spent) | (impacts[moving] > self.degree[f[moving]])
             motion[moving[still]] = -1
             go_on = moving[~still]
             piv, kept = piv[~still], kept[~still]
             if go_on.size:
-                G = weight(part, face[go_on], phi[go_on], D[go_on])
-                high, drop = barrier(part, piv, G)
+                high, drop = barrier(part, piv, Gw[go_on])
                 over = kept > high + spent
                 up = go_on[over]
                 energy[up] = kept[over] + drop[over]
-                _cross(part, up, piv[over], face, D, motion, turned, tips, impacts)
+                _cross(part, up, piv[over], f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
                 if visits is not None:
-                    visits.append((up, face[up].copy()))
-                sig[up] = _mix(sig[up], 2, piv[over])
+                    visits.append((ids[up], f[up].copy()))
+                sw[up] = _mix(sw[up], 2, piv[over])
                 back = go_on[~over]
                 energy[back] = kept[~over]
                 motion[back] = piv[~over] + part.k
                 # Energy never grows while it rocks on a face, so below every edge's
                 # barrier it can never leave: at rest now (exact; it saves the rocking).
-                low = _lowest_barrier(part, face[back], phi[back], D[back])
-                motion[back[kept[~over] <= low + spent]] = -1
-        away = active & ((turned >= TUMBLE_TURN) | (tips > MAX_TIPS))
-        tumbled |= away
-        active &= ~away
-    # Where it went is what matters, not how it got there: a part that rolls away has
-    # only that in its signature.
-    sig[tumbled] = _mix(start_sig[tumbled], 4, np.zeros(int(tumbled.sum()), dtype=np.int64))
-    return face, D, tumbled, sig, turned
+                # With no impact keeping more than all (part.lossy) it would come to rest
+                # on this face all the same, having crossed nothing (the same result), and
+                # the face's barriers cost more than the rocking: most rock-backs go on
+                # over an edge.
+                if not part.lossy:
+                    low = _lowest_barrier(part, f[back], Gw[back])
+                    motion[back[kept[~over] <= low + spent]] = -1
+        away = np.flatnonzero(active & ((tw >= TUMBLE_TURN) | (tips > MAX_TIPS)))
+        active[away] = False
+        rows = np.concatenate(stopped + [away])
+        self.size -= len(rows)
+        tumbled = np.zeros(len(rows), dtype=bool)
+        tumbled[len(rows) - len(away):] = True
+        # Where it went is what matters, not how it got there: a part that rolls away has
+        # only that in its signature.
+        out_sig = sw[rows]
+        out_sig[tumbled] = _mix(self.start_sig[away], 4, np.zeros(len(away), dtype=np.int64))
+        return ids[rows], f[rows], Dw[rows], tumbled, out_sig, tw[rows]
 
 
-def _lowest_barrier(part, face, phi, D):
-    """Per particle, the smallest barrier over its face's edges (0 if it is unstable)."""
+def _lowest_barrier(part, face, G):
+    """Per particle, the smallest barrier over its face's edges (0 if it is unstable) for
+    weight directions G."""
     pid, e, starts = _expand(part, face)
-    G = weight(part, face, phi, D)
     high, _ = barrier(part, e, G[pid])
     return np.minimum.reduceat(high, starts)
 
 
-def _cross(part, idx, d, face, D, motion, turned, tips, impacts):
-    """Particles ``idx`` turn over edges d onto dst[d] (state updated in place)."""
-    D[idx] = np.einsum("pij,pj->pi", part.rot[d], D[idx])
-    face[idx] = part.dst[d]
+def _cross(part, idx, d, face, D, G, cos_phi, sin_phi, motion, turned, tips, impacts):
+    """Rows ``idx`` turn over edges d onto dst[d] (state updated in place; G recomputed
+    from the new face and D as ``weight`` does, with cos_phi, sin_phi (p, 1))."""
+    turned_D = np.einsum("pij,pj->pi", part.rot[d], D[idx])
+    D[idx] = turned_D
+    face[idx] = to = part.dst[d]
+    G[idx] = cos_phi[idx] * part.normals[to] + sin_phi[idx] * turned_D
     motion[idx] = d
     turned[idx] += part.beta[d]
     tips[idx] += 1
@@ -428,34 +513,59 @@ def rise(part: RigidPart, face, D, max_stages: int | None = None) -> Rise:
     phi = np.zeros(n)
     sig = np.zeros(n, dtype=np.uint64)
     turned = np.zeros(n)  # at the current tilt, over its stages: a part that keeps tipping rolls away
+    stage = np.zeros(n, dtype=np.int64)
     out = [(np.arange(n), phi.copy(), face.copy(), D.copy(), np.zeros(n, dtype=bool))]
-    alive = np.arange(n)
-    stage = 0
-    loops = []
-    while alive.size and stage < limit:
-        stage += 1
-        t_out, e_out, _, _ = ray(part, face[alive], D[alive])
-        tilt = np.maximum(np.arctan2(t_out, part.height[face[alive]]), phi[alive])
-        up = tilt < HALF_PI
-        alive, tilt, e_out = alive[up], tilt[up], e_out[up]
-        if not alive.size:
+    # Each particle starts its next stage as soon as its last one is over (stages of
+    # different particles overlap; each particle's are those of a rise of it alone).  Its
+    # stage s settles as row s + (limit + 1) * particle; the faces rows visited are kept
+    # until they stop, those of rows that rolled away going to ``loops``.
+    visits, loops, away = [], [], []
+    rows = Settling(part, visits)
+    ready = np.arange(n)
+    while True:
+        ready = ready[stage[ready] < limit]
+        if ready.size:
+            t_out, e_out, _, _ = ray(part, face[ready], D[ready])
+            tilt = np.maximum(np.arctan2(t_out, part.height[face[ready]]), phi[ready])
+            up = tilt < HALF_PI
+            ready, tilt, e_out = ready[up], tilt[up], e_out[up]
+            stage[ready] += 1
+            turned[ready[tilt > phi[ready] + SAME_TILT]] = 0.0
+            phi[ready] = tilt
+            if ready.size:
+                rows.add(ready * (limit + 1) + stage[ready], face[ready], D[ready], tilt, e_out, sig[ready],
+                         turned[ready])
+        if not rows.size:
             break
-        turned[alive[tilt > phi[alive] + SAME_TILT]] = 0.0
-        phi[alive] = tilt
-        visits = []
-        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_out, sig[alive], turned[alive], visits)
-        face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
-        out.append((alive.copy(), tilt.copy(), f, d, tumbled))
-        loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
-        alive = alive[~tumbled]
-    if alive.size and max_stages is None:
-        # Still tipping after MAX_TIPS stages: it rolls away from the last one on.
-        out[-1][4][np.isin(out[-1][0], alive)] = True
+        row, f, d, tumbled, s, t = rows.step()
+        p = row // (limit + 1)
+        face[p], D[p], sig[p], turned[p] = f, d, s, t
+        out.append((p, phi[p], f, d, tumbled))
+        away.append(row[tumbled])
+        ready = p[~tumbled]
+        if max_stages is None:
+            # Still tipping after MAX_TIPS stages: it rolls away from the last one on.
+            tumbled[~tumbled & (stage[p] >= limit)] = True
+        if len(visits) > VISITS_HELD or not rows.size:
+            _keep_visits(visits, loops, away, rows, limit + 1)
     pid, ph, fc, dd, tb = (np.concatenate(x) for x in zip(*out))
     order = np.lexsort((ph, pid))
     loop_pid, loop_face = face_pairs(loops)
     return Rise(pid=pid[order], phi=ph[order], face=fc[order], D=dd[order], tumbled=tb[order], sig=sig,
                 loop_pid=loop_pid, loop_face=loop_face)
+
+
+def _keep_visits(visits: list, loops: list, away: list, rows: Settling, per: int) -> None:
+    """Of the (row, face) visits so far: those of the rows in ``away`` (they stopped by
+    rolling away) go to ``loops`` as (particle, face), row // per; those of rows still
+    settling stay; the others are dropped (in place; ``away`` emptied)."""
+    row = np.concatenate([i for i, _ in visits])
+    fc = np.concatenate([x for _, x in visits])
+    gone = np.isin(row, np.concatenate(away))
+    loops.append((row[gone] // per, fc[gone]))
+    keep = np.isin(row, rows.ids[rows.active])
+    visits[:] = [(row[keep], fc[keep])]
+    away.clear()
 
 
 def face_pairs(pairs: list) -> tuple:
