@@ -39,7 +39,6 @@ import dynamic_tips  # noqa: E402
 
 from analyzer import dynamics  # noqa: E402
 from analyzer.hull import hull_faces  # noqa: E402
-from analyzer.sweep import directions  # noqa: E402
 
 #: A corner pivot counts as keeping more energy when it keeps this much more than the edge.
 MORE = 1.05
@@ -108,20 +107,6 @@ def first_landing(rigid, face: int, D: np.ndarray) -> np.ndarray:
     return edge
 
 
-def predictions(face: int, psi: np.ndarray, rigid) -> tuple:
-    """(end face per direction, -1 if it rolls away; the directions D): as
-    dynamic_tips.model_first_tips, for ``rigid`` with any impact table."""
-    basis, _ = directions(rigid, face)
-    D = np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1]
-    up = dynamics.rise(rigid, np.full(len(psi), face), D, max_stages=1)
-    end = np.full(len(psi), face)
-    starts = np.searchsorted(up.pid, np.arange(len(psi)))
-    tipped = np.diff(np.r_[starts, len(up.pid)]) > 1
-    row = starts[tipped] + 1
-    end[tipped] = np.where(up.tumbled[row], -1, up.face[row])
-    return end, D
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--directions", type=int, default=12, help="downhill directions per resting face")
@@ -153,8 +138,8 @@ def main(argv=None) -> int:
         for face in sorted({r[0] for r in rows}):
             mine = [r for r in rows if r[0] == face]
             psi = np.radians([r[1] for r in mine])
-            _, D = predictions(face, psi, rigid)
-            alt, _ = predictions(face, psi, raised)
+            _, _, D = dynamic_tips.first_tips(rigid, face, psi)
+            _, alt, _ = dynamic_tips.first_tips(raised, face, psi)
             edge = first_landing(rigid, face, D)
             for r, m, e in zip(mine, alt, edge):
                 base = rigid.keep[e] / rigid.restitution**2

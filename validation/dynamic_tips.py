@@ -87,14 +87,22 @@ def model_first_tips(part: Part, face: int, psi: np.ndarray, restitution: float)
     chain, or -1 if it rolls away), by ``analyzer.dynamics``."""
     faces = hull_faces(part.points)
     rigid = dynamics.rigid_part(faces, part.com, part.gyration, restitution)
-    basis, _ = directions(rigid, face)
-    D = np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1]
-    up = dynamics.rise(rigid, np.full(len(psi), face), D, max_stages=1)
+    tilt, end, D = first_tips(rigid, face, psi)
     # Would the first fall need the table to pull (the part flies for a while)?
     t_out, edge, _, _ = dynamics.ray(rigid, np.full(len(psi), face), D)
     first_tilt = np.arctan2(t_out, rigid.height[face])
     flies = dynamics.lifts_off(rigid, edge, dynamics.weight(rigid, np.full(len(psi), face), first_tilt, D),
                                np.zeros(len(psi)))
+    return tilt, end, D, faces, flies
+
+
+def first_tips(rigid, face: int, psi: np.ndarray):
+    """Per direction psi (radians, in ``sweep.directions``' basis of ``face``): (first-tip
+    tilt in degrees or NaN, face the part rests on after that tip's chain or -1 if it rolls
+    away, the body-frame directions D), by ``analyzer.dynamics`` with ``rigid``'s impacts."""
+    basis, _ = directions(rigid, face)
+    D = np.cos(psi)[:, None] * basis[0] + np.sin(psi)[:, None] * basis[1]
+    up = dynamics.rise(rigid, np.full(len(psi), face), D, max_stages=1)
     tilt = np.full(len(psi), np.nan)
     end = np.full(len(psi), face)
     starts = np.searchsorted(up.pid, np.arange(len(psi)))
@@ -102,7 +110,7 @@ def model_first_tips(part: Part, face: int, psi: np.ndarray, restitution: float)
     row = starts[tipped] + 1
     tilt[tipped] = np.degrees(up.phi[row])
     end[tipped] = np.where(up.tumbled[row], -1, up.face[row])
-    return tilt, end, D, faces, flies
+    return tilt, end, D
 
 
 def scene(part: Part, faces, cfg: SimConfig) -> str:
