@@ -95,76 +95,87 @@ class GaussMap(ReadOnlyArrays):
     def ends(self, a: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The face whose corner the flow reaches (before settling) from each unit vector
         u (rows) in vertex region a, all lines followed together, one region per round."""
-        a = np.asarray(a, dtype=np.int64).copy()
-        u = np.asarray(u, dtype=np.float64).copy()
+        a = np.asarray(a, dtype=np.int64)
+        u = np.asarray(u, dtype=np.float64)
         out = np.full(len(a), -1, dtype=np.int64)
-        live = np.arange(len(a))
         ptr = self.ring_ptr
+        start, size = ptr[:-1], np.diff(ptr)
         # Each corner's next one round its ring, and the side from the one to the other.
         nxt = np.arange(len(self.ring_face)) + 1
         nxt[ptr[1:] - 1] = ptr[:-1]
         # The corners' and sides' two coordinates as contiguous columns (a round reads them
-        # per line and side).
+        # per line and side); per side its edge, the edge's kind, the vertex it leads to
+        # (for a crossed edge) and the faces at its two corners.
         x0, x1 = self.ring_x[:, 0].copy(), self.ring_x[:, 1].copy()
         d0, d1 = x0[nxt] - x0, x1[nxt] - x1
-        # The lines that reach a ROLL edge, their edges and points: resolved together at the end.
+        side_edge = self.ring_edge
+        side_kind = self.kind[side_edge]
+        side_near = self.edge_verts[side_edge, np.maximum(side_kind - 1, 0)]
+        face_a, face_b = self.ring_face, self.ring_face[nxt]
+        # The lines still going (their ids, regions and points: only those are carried from
+        # round to round), and those that reach a ROLL edge, resolved together at the end.
+        live = np.arange(len(a))
         rolled, roll_e, roll_u = [], [], []
-        for _ in range(len(self.apex) + 1):
-            if not len(live):
-                break
-            r, x = a[live], u[live]
-            w, e1, e2 = self.apex[r], self.e1[r], self.e2[r]
-            z = np.einsum("ij,ij->i", x, w)
-            p0, p1 = np.einsum("ij,ij->i", x, e1) / z, np.einsum("ij,ij->i", x, e2) / z
-            # Every side of every line's region: where the ray p + t p meets it, p + t p = c0 + s (c1 - c0).
-            count = ptr[r + 1] - ptr[r]
-            line = np.arange(len(live)).repeat(count)
-            first = count.cumsum() - count
-            c0 = np.arange(len(line)) + (ptr[r] - first).repeat(count)
-            xa0, xa1, da, db = x0[c0], x1[c0], d0[c0], d1[c0]
-            q0, q1 = p0[line], p1[line]
-            det = -q0 * db + q1 * da
-            rhs0, rhs1 = xa0 - q0, xa1 - q1
-            with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for _ in range(len(self.apex) + 1):
+                if not len(live):
+                    break
+                w, e1, e2 = self.apex[a], self.e1[a], self.e2[a]
+                z = np.einsum("ij,ij->i", u, w)
+                p0, p1 = np.einsum("ij,ij->i", u, e1) / z, np.einsum("ij,ij->i", u, e2) / z
+                # Every side of every line's region: where the ray p + t p meets it,
+                # p + t p = c0 + s (c1 - c0).
+                count = size[a]
+                line = np.arange(len(a)).repeat(count)
+                first = count.cumsum() - count
+                c0 = np.arange(len(line)) + (start[a] - first).repeat(count)
+                xa0, xa1, da, db = x0[c0], x1[c0], d0[c0], d1[c0]
+                q0, q1 = p0[line], p1[line]
+                det = -q0 * db + q1 * da
+                rhs0, rhs1 = xa0 - q0, xa1 - q1
                 t = (-rhs0 * db + rhs1 * da) / det
                 s = (q0 * rhs1 - q1 * rhs0) / det
-            ok = (det != 0) & (s >= -1e-9) & (s <= 1 + 1e-9)
-            t = np.where(ok, t, -np.inf)
-            # The side with the largest t (a ray starting on the boundary meets it at t = 0),
-            # the first such side of each line's (contiguous) block.
-            top = t == np.maximum.reduceat(t, first)[line]
-            at = np.flatnonzero(top)
-            best = at[np.searchsorted(line[at], np.arange(len(live)))]
-            if not np.all(ok[best]):
-                raise GeometryError("a flow line misses its vertex region (inconsistent hull)")
-            along = np.clip(s[best], 0.0, 1.0)
-            corner_a, corner_b = along <= _CORNER, along >= 1 - _CORNER
-            hit = corner_a | corner_b
-            out[live[corner_a]] = self.ring_face[c0[best[corner_a]]]
-            out[live[corner_b]] = self.ring_face[nxt[c0[best[corner_b]]]]
-            pt0, pt1 = xa0[best] + along * da[best], xa1[best] + along * db[best]
-            nu = w + pt0[:, None] * e1 + pt1[:, None] * e2
-            nu /= np.linalg.norm(nu, axis=1)[:, None]
-            e = self.ring_edge[c0[best]]
-            kind = self.kind[e]
-            roll = ~hit & (kind == ROLL)
-            rolled.append(live[roll])
-            roll_e.append(e[roll])
-            roll_u.append(nu[roll])
-            cross_ = ~hit & (kind != ROLL)
-            near = self.edge_verts[e, np.maximum(kind - 1, 0)]
-            # Leaving through an edge that flows into this region: only roundoff at the
-            # corner where the two chains meet; land on the lower corner face.
-            back = cross_ & (near == r)
-            if back.any():
-                i, j = self.edge_faces[e[back], 0], self.edge_faces[e[back], 1]
-                out[live[back]] = np.where(self.height[i] <= self.height[j], i, j)
-            go = cross_ & ~back
-            a[live[go]] = near[go]
-            u[live[go]] = nu[go]
-            live = live[go]
-        else:
-            raise GeometryError("the quasi-static flow did not reach an edge (inconsistent hull)")
+                ok = (det != 0) & (s >= -1e-9) & (s <= 1 + 1e-9)
+                t = np.where(ok, t, -np.inf)
+                # The side with the largest t (a ray starting on the boundary meets it at
+                # t = 0), the first such side of each line's (contiguous) block.
+                at = (t == np.maximum.reduceat(t, first)[line]).nonzero()[0]
+                best = at[np.searchsorted(line[at], np.arange(len(a)))]
+                if not ok[best].all():
+                    raise GeometryError("a flow line misses its vertex region (inconsistent hull)")
+                along = np.clip(s[best], 0.0, 1.0)
+                side = c0[best]
+                corner_a, corner_b = along <= _CORNER, along >= 1 - _CORNER
+                hit = corner_a | corner_b
+                if hit.any():
+                    out[live[corner_a]] = face_a[side[corner_a]]
+                    out[live[corner_b]] = face_b[side[corner_b]]
+                kind = side_kind[side]
+                cross_ = ~hit & (kind != ROLL)
+                near = side_near[side]
+                # Leaving through an edge that flows into this region: only roundoff at the
+                # corner where the two chains meet; land on the lower corner face.
+                back = cross_ & (near == a)
+                if back.any():
+                    e = side_edge[side[back]]
+                    i, j = self.edge_faces[e, 0], self.edge_faces[e, 1]
+                    out[live[back]] = np.where(self.height[i] <= self.height[j], i, j)
+                    cross_ &= ~back
+                # The point where each line leaves (for the lines that go on or roll).
+                moved = (cross_ | (~hit & (kind == ROLL))).nonzero()[0]
+                along, side, w, e1, e2 = along[moved], side[moved], w[moved], e1[moved], e2[moved]
+                pt0, pt1 = x0[side] + along * d0[side], x1[side] + along * d1[side]
+                nu = w + pt0[:, None] * e1 + pt1[:, None] * e2
+                nu /= np.sqrt(np.add.reduce(nu * nu, axis=1))[:, None]
+                go = cross_[moved]
+                roll = ~go
+                if roll.any():
+                    rolled.append(live[moved[roll]])
+                    roll_e.append(side_edge[side[roll]])
+                    roll_u.append(nu[roll])
+                live, a, u = live[moved[go]], near[moved[go]], nu[go]
+            else:
+                raise GeometryError("the quasi-static flow did not reach an edge (inconsistent hull)")
         if rolled:
             out[np.concatenate(rolled)] = self.roll_targets(np.concatenate(roll_e), np.concatenate(roll_u))
         return out
