@@ -326,47 +326,62 @@ def kernel_check(hierarchy: ClassHierarchy, transitions: Transitions, level_of: 
     resting faces of the recurrent classes of G_k it reaches (docs/theory.md, (B))."""
     n = hierarchy.n
     stable = np.asarray(stable)
-    resting = to_bits(hierarchy.resting)
+    # Every set compared here is one of resting or stable faces (where the kernel's moves
+    # end, the planner's outcomes): the reachable sets are kept as bitsets of those faces
+    # only, bit i standing for face keep[i] (a part with many faces has few resting ones).
+    keep = np.flatnonzero(stable | hierarchy.resting)
+    keep_l = keep.tolist()
+    rank = np.full(n, -1, dtype=np.int64)
+    rank[keep] = np.arange(len(keep))
+    rank_l = rank.tolist()
+    faces = lambda bits: tuple(keep_l[i] for i in from_bits(bits))
+    resting = to_bits(rank[hierarchy.resting])
     src, dst, lv = transitions.src, transitions.dst, np.asarray(level_of)
     outside, differs = [], []
-    flat = _reach_bits(n, src[lv == 0], dst[lv == 0])
+    flat = _reach_bits(n, src[lv == 0], dst[lv == 0], keep)
     unstable = np.flatnonzero(~stable).tolist()
     faces_of: dict = {}  # bitset -> its faces (the unstable faces reach few distinct sets)
     for f, to in zip(unstable, np.asarray(settle)[unstable].tolist()):
         graph = flat[f] & resting
-        if not flat[f] >> to & 1:
+        if not flat[f] >> rank_l[to] & 1:
             outside.append((0, f, to))
-        if graph != 1 << to:
+        if graph != 1 << rank_l[to]:
             if graph not in faces_of:
-                faces_of[graph] = tuple(from_bits(graph))
+                faces_of[graph] = faces(graph)
             differs.append((0, f, faces_of[graph], (to,)))
     # The level of each move's first tip (src, tip), looked up among the transitions
     # (src, dst), each ordered pair once.
     key = src.astype(np.int64) * n + dst
     by_key = np.argsort(key)
     for k, (m, _, chain) in sorted(wobbles.items()):
-        reach = _reach_bits(n, src[lv <= k], dst[lv <= k])
+        reach = _reach_bits(n, src[lv <= k], dst[lv <= k], keep)
         first = lv[by_key[np.searchsorted(key[by_key], m.src.astype(np.int64) * n + m.tip)]]
-        for a, d, g, in_graph in zip(m.src.tolist(), m.tip.tolist(), m.face.tolist(), (first <= k).tolist()):
+        for a, d, g, in_graph in zip(m.src.tolist(), m.tip.tolist(), rank[m.face].tolist(), (first <= k).tolist()):
             # Back where it started (a wobble that did not move it), or the first tip an
             # edge of G_k and the rest a path of G_k.
-            if g != a and (not in_graph or not reach[d] >> g & 1):
-                outside.append((k, a, g))
-        physics = _absorbing(chain)
-        kept = to_bits(hierarchy.recurrent_at(k)) & resting
+            if g != rank_l[a] and (not in_graph or not reach[d] >> g & 1):
+                outside.append((k, a, keep_l[g]))
+        physics = _absorbing(chain, rank)
+        kept = to_bits(rank[hierarchy.recurrent_at(k) & hierarchy.resting])
         for f in np.flatnonzero(stable).tolist():
             graph = reach[f] & kept
             if graph != physics[f]:
-                differs.append((k, f, tuple(from_bits(graph)), tuple(from_bits(physics[f]))))
+                differs.append((k, f, faces(graph), faces(physics[f])))
     return KernelCheck(outside_graph=tuple(sorted(set(outside))), differs=tuple(differs))
 
 
-def _reach_bits(n: int, src: np.ndarray, dst: np.ndarray) -> list:
-    """Per face the bitset of the faces reachable from it along the edges src -> dst."""
+def _reach_bits(n: int, src: np.ndarray, dst: np.ndarray, keep=None) -> list:
+    """Per face the bitset of the faces reachable from it along the edges src -> dst; with
+    ``keep`` (ascending face ids), of those faces only, bit i standing for face keep[i]."""
     n_comp, label = strong_components(n, src, dst)
     own = [0] * n_comp
-    for v, c in enumerate(label.tolist()):
-        own[c] |= 1 << v
+    at = label.tolist()
+    if keep is None:
+        for v, c in enumerate(at):
+            own[c] |= 1 << v
+    else:
+        for i, v in enumerate(np.asarray(keep).tolist()):
+            own[at[v]] |= 1 << i
     return _closure(label, own, src, dst)
 
 
@@ -412,13 +427,15 @@ def _closure(label: np.ndarray, own: list, src, dst) -> list:
     return [done[c] for c in label]
 
 
-def _absorbing(chain: markov.Chain) -> dict:
-    """{face: bitset of the recurrent faces of the chain reachable from it} over its states."""
+def _absorbing(chain: markov.Chain, rank=None) -> dict:
+    """{face: bitset of the recurrent faces of the chain reachable from it} over its states;
+    with ``rank`` ((n,) ints), face f standing for bit rank[f]."""
     idx, label = chain.idx.tolist(), chain.label
+    bit = idx if rank is None else np.asarray(rank)[chain.idx].tolist()
     own = [0] * (label.max() + 1 if len(label) else 0)
     for v, (c, r) in enumerate(zip(label.tolist(), chain.rec.tolist())):
         if r:
-            own[c] |= 1 << idx[v]
+            own[c] |= 1 << bit[v]
     bits = _closure(label, own, chain.rows, chain.cols)
     return dict(zip(idx, bits))
 
