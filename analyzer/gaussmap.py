@@ -140,10 +140,10 @@ class GaussMap(ReadOnlyArrays):
                 # The side with the largest t (a ray starting on the boundary meets it at
                 # t = 0), the first such side of each line's (contiguous) block.
                 at = (t == np.maximum.reduceat(t, first)[line]).nonzero()[0]
-                best = at[np.searchsorted(line[at], np.arange(len(a)))]
+                best = at[line[at].searchsorted(np.arange(len(a)))]
                 if not ok[best].all():
                     raise GeometryError("a flow line misses its vertex region (inconsistent hull)")
-                along = np.clip(s[best], 0.0, 1.0)
+                along = s[best].clip(0.0, 1.0)
                 side = c0[best]
                 corner_a, corner_b = along <= _CORNER, along >= 1 - _CORNER
                 hit = corner_a | corner_b

@@ -178,27 +178,34 @@ class Wobbling:
         used = sorted({k for s in strategies for k in s.actions})
         accuracy = math.radians(feeder.tilt_accuracy_deg)
         span = {k: (float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k])) for k in used}
+        candidates = {k: tilt_candidates(*span[k], feeder.max_tilt, accuracy) for k in used}
         # Every candidate tilt of every used action in one pass of the chains.
-        self._make({c for k in used for c in tilt_candidates(*span[k], feeder.max_tilt, accuracy)})
+        self._make({c for k in used for c in candidates[k]})
         for k in used:
+            if len(candidates[k]) == 1:  # (choose_tilt's choice among one: no cost to weigh)
+                self.chosen[k] = candidates[k][0]
+                continue
             moving = stable & ~(hierarchy.recurrent_at(k) & hierarchy.resting)
 
             # The cost: first the faces the step should move the part off but where, at this
             # tilt, it can get stuck (recurrent in the chain); then the slowest start's
             # wobbles to settle, counted up to one past the feeder's limit (beyond, every
             # tilt is slow to settle), then its expected wobbles (to 1e-9: equal costs must
-            # tie, not go by roundoff).  Those take a solve per chain and decide only
-            # between tilts tied at the least (stuck, wobbles), so only those get them.
-            chains = {t: self.made[t][2] for t in tilt_candidates(*span[k], feeder.max_tilt, accuracy)}
-            counts = {t: (int((c.recurrent_states() & moving).sum()),
-                          c.worst_repetitions(q, cap=feeder.max_repetitions + 1)) for t, c in chains.items()}
+            # tie, not go by roundoff).  Each of those decides only between the tilts tied on
+            # the ones before (the wobbles take the chain's products, the expected wobbles a
+            # solve), so only those get it.
+            chains = {t: self.made[t][2] for t in candidates[k]}
+            stuck = {t: int((c.recurrent_states() & moving).sum()) for t, c in chains.items()}
+            fewest = min(stuck.values())
+            counts = {t: (stuck[t], c.worst_repetitions(q, cap=feeder.max_repetitions + 1) if stuck[t] == fewest else 0)
+                      for t, c in chains.items()}
             least = min(counts.values())
             tied = sum(c == least for c in counts.values()) > 1
 
             def cost(tilt):
                 if tied and counts[tilt] == least:
                     return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
-                return counts[tilt] + (0.0,)  # (not the least: the expected wobbles cannot decide)
+                return counts[tilt] + (0.0,)  # (not the least: the later parts cannot decide)
             self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost)
         return with_tilts(spectrum, self.chosen)
 

@@ -251,9 +251,12 @@ def tilted_landing(settle: np.ndarray):
     tipping and rolling back as the tilt rises and falls, until it rests on a stable face
     with the table flat."""
     settle = np.asarray(settle)
+    made = []  # (tips, its _QuasiStatic): a part's edge tables, built once for every call
 
     def landing(t: Tips, first: np.ndarray, tilts: np.ndarray) -> tuple:
-        return _QuasiStatic(t, settle).run(first, tilts)
+        if not made or made[0] is not t:
+            made[:] = t, _QuasiStatic(t, settle)
+        return made[1].run(first, tilts)
 
     return landing
 
@@ -405,8 +408,8 @@ class _QuasiStatic:
         if len(count) and count.max() > _FEW_EDGES:
             item, row = self._near_pairs(items, key)
         else:
-            item = np.repeat(np.arange(len(items)), count)
-            row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
+            item = np.arange(len(items)).repeat(count)
+            row = np.arange(len(item)) + (first[items.face] - (count.cumsum() - count)).repeat(count)
         c, v = wide_start[row], wide_width[row]
         a, w = items.start[item], items.width[item]
         meet = (_turn(c - a) < w) | (_turn(a - c) < v)
@@ -436,12 +439,12 @@ class _QuasiStatic:
         span = widest[f] + w + 2 * _WINDOW_MARGIN
         whole = span >= TWO_PI  # the window goes round: every edge of the face
         low = f * 2 * TWO_PI + _turn(a - widest[f]) - _WINDOW_MARGIN
-        lo = np.searchsorted(keys, low, side="left")
-        hi = np.where(whole, lo, np.searchsorted(keys, low + span, side="right"))
+        lo = keys.searchsorted(low, side="left")
+        hi = np.where(whole, lo, keys.searchsorted(low + span, side="right"))
         lo = np.where(whole, 0, lo)
         size = np.where(whole, count[f], hi - lo)
-        item = np.repeat(np.arange(len(items)), size)
-        at = np.arange(len(item)) - np.repeat(np.cumsum(size) - size, size)
+        item = np.arange(len(items)).repeat(size)
+        at = np.arange(len(item)) - (size.cumsum() - size).repeat(size)
         row = np.where(whole[item], first[f][item] + at, rows[np.minimum(lo[item] + at, len(rows) - 1)])
         mine = row_face[row] == f[item]  # (a window's margin can reach a neighbouring face's run)
         order = stable_order(item[mine] * len(row_face) + row[mine])
@@ -465,7 +468,7 @@ class _QuasiStatic:
         # piece (sorted) ends gap p + item[p] and starts the next one.
         order = np.lexsort((rel, item))
         item, rel, size = item[order], rel[order], size[order]
-        owner = np.repeat(np.arange(len(items)), np.bincount(item, minlength=len(items)) + 1)
+        owner = np.arange(len(items)).repeat(np.bincount(item, minlength=len(items)) + 1)
         at = np.arange(len(item)) + item
         g0, g1 = np.zeros(len(owner)), items.width[owner]
         g0[at + 1] = rel + size
@@ -504,7 +507,7 @@ class _QuasiStatic:
         floats, dst = self.table["exit"]
         c, v, phi, tan_e, gain = floats.take(row, axis=1)[:5]
         mine = items.f.take(item, axis=1)
-        beta = np.arccos(np.clip(tan_e / mine[4], 0.0, 1.0))
+        beta = np.arccos((tan_e / mine[4]).clip(0.0, 1.0))
         rel, size = _overlap(c, v, _turn(phi - beta), 2 * beta)
         return self._cut(items, item, mine, _turn(c + rel), size, dst[row], gain, tan_e, phi)
 
@@ -540,7 +543,7 @@ class _QuasiStatic:
                 # (paths shorter than MAX_ROLL columns cannot hold MAX_ROLL tips)
                 far = ~seen & ((items.path >= 0).sum(axis=1) >= MAX_ROLL) if items.path.shape[1] >= MAX_ROLL else None
                 if far is not None and far.any():
-                    rows = np.flatnonzero(far)
+                    rows = far.nonzero()[0]
                     if phase == "rising":
                         # Still rolling after MAX_ROLL tips: a part rolling down like a ball
                         # or a wheel on a path that has not closed yet; it stops on any face
@@ -554,7 +557,7 @@ class _QuasiStatic:
                     items = items.take(~far)
                     seen = seen[~far]
                 if seen.any():
-                    rows = np.flatnonzero(seen)
+                    rows = seen.nonzero()[0]
                     if phase == "rising":
                         # Round a loop of faces (a part rolling like a wheel): it stops
                         # wherever the table's return finds it, each face of the loop equally
