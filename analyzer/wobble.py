@@ -134,41 +134,45 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     n_i, n_j = faces.normals[src], faces.normals[dst]
     inward = -(n_j - np.einsum("ij,ij->i", n_j, n_i)[:, None] * n_i)
     inward /= np.linalg.norm(inward, axis=1)[:, None]
-    foot = com + height[src, None] * n_i
+    h_src, on_stable = height[src], stable[src]
+    foot = com + h_src[:, None] * n_i
     s = np.einsum("ij,ij->i", foot - a, inward)
     tol = 1e-9 * faces.size
     # A stable face's foot counts as inside (within the planner's tolerance).
-    s = np.where(stable[src], np.maximum(s, 0.0), s)
-    exit_ = stable[src] | (s > tol)
-    entry = ~stable[src] & (s < -tol)
-    along = b - a
-    along /= np.linalg.norm(along, axis=1)[:, None]
+    s = np.where(on_stable, np.maximum(s, 0.0), s)
+    exit_ = on_stable | (s > tol)
+    entry = ~on_stable & (s < -tol)
+    d = b - a
+    along = d / np.linalg.norm(d, axis=1)[:, None]
     u, v = _frame(faces.normals)
-    angle = lambda x, f: np.arctan2(np.einsum("ij,ij->i", x, v[f]), np.einsum("ij,ij->i", x, u[f]))
+    u_src, v_src = u[src], v[src]
+    angle = lambda x, u, v: np.arctan2(np.einsum("ij,ij->i", x, v), np.einsum("ij,ij->i", x, u))
     out = -inward  # from the foot towards the edge
-    normal = angle(out, src)
+    normal = angle(out, u_src, v_src)
     # An edge's directions from the foot: from its first corner to its second in the face's
     # counter-clockwise order for an exit edge, the other way round for an entry edge.
     # Adjacent edges share corners, so a stable face's sectors tile the circle exactly (an
     # edge the foot lies on spans a half-turn).
-    ccw = np.einsum("ij,ij->i", cross(a - faces.centroids[src], b - faces.centroids[src]), n_i) > 0
+    centroid = faces.centroids[src]
+    ccw = np.einsum("ij,ij->i", cross(a - centroid, b - centroid), n_i) > 0
     first, second = np.where(ccw[:, None], a, b), np.where(ccw[:, None], b, a)
-    at_first, at_second = angle(first - foot, src), angle(second - foot, src)
+    at_first, at_second = angle(first - foot, u_src, v_src), angle(second - foot, u_src, v_src)
     width = _turn(at_second - at_first)
     lo = np.where(exit_, _turn(at_first - normal + math.pi) - math.pi, 0.0)
     hi = np.where(exit_, lo + width, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tan_edge = np.where(s > 0, s / height[src], 0.0)
+        tan_edge = np.where(s > 0, s / h_src, 0.0)
     # Unfolding keeps a direction's angle to the edge: the gain is the edge's angle in dst's
     # frame less its angle in src's.
-    unfold = angle(along, dst) - angle(along, src)
+    unfold = angle(along, u[dst], v[dst]) - angle(along, u_src, v_src)
     n = faces.n
     order = stable_order(src.astype(np.int64) * n + dst)
     # The span of an unstable face: its entry sectors are contiguous, so it runs from the
     # sector no other one ends at, over their total width.
-    span_start, span_width = _spans(n, src, entry, _turn(at_second), _turn(at_first - at_second))
-    seg = np.linalg.norm(a + np.clip(np.einsum("ij,ij->i", foot - a, b - a) / np.einsum("ij,ij->i", b - a, b - a),
-                                     0.0, 1.0)[:, None] * (b - a) - foot, axis=1)
+    in_start, in_width = _turn(at_second), _turn(at_first - at_second)
+    span_start, span_width = _spans(n, src, entry, in_start, in_width)
+    seg = np.linalg.norm(a + (np.einsum("ij,ij->i", foot - a, d) / np.einsum("ij,ij->i", d, d)).clip(0.0, 1.0)[:, None]
+                         * d - foot, axis=1)
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order))
     # Nearest segment; where two tie (the nearest point is their corner), the one whose line
@@ -177,9 +181,8 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     nearest = np.where(stable, -1, rank[first_row])
     return Tips(src=src[order], dst=dst[order], exit=exit_[order], lo=lo[order], hi=hi[order],
                 tan_edge=tan_edge[order], normal=normal[order], entry=entry[order],
-                in_start=np.where(entry, _turn(at_second), 0.0)[order],
-                in_width=np.where(entry, _turn(at_first - at_second), 0.0)[order],
-                tan_edge_in=np.where(entry, -s / height[src], 0.0)[order], span_start=span_start,
+                in_start=np.where(entry, in_start, 0.0)[order], in_width=np.where(entry, in_width, 0.0)[order],
+                tan_edge_in=np.where(entry, -s / h_src, 0.0)[order], span_start=span_start,
                 span_width=span_width, nearest=nearest,
                 unfold=_turn(unfold)[order], stable=stable.copy())
 
