@@ -680,10 +680,10 @@ def stable_block(m: Moves, stable: np.ndarray) -> np.ndarray:
     rest = np.flatnonzero(stable)
     at = np.zeros(len(stable), dtype=np.int64)
     at[rest] = np.arange(len(rest))
-    k = np.zeros((len(rest), len(rest)))
-    np.add.at(k, (at[np.concatenate([m.src, rest])], at[np.concatenate([m.face, rest])]),
-              np.concatenate([m.p, m.stay[rest]]))
-    return k
+    size = len(rest)
+    # (np.bincount adds in the order np.add.at would, into zeros: the same sums, quicker)
+    return np.bincount(at[np.concatenate([m.src, rest])] * size + at[np.concatenate([m.face, rest])],
+                       np.concatenate([m.p, m.stay[rest]]), size * size).reshape(size, size)
 
 
 def kernel_from(rows, cols, vals, settle: np.ndarray):
@@ -693,8 +693,7 @@ def kernel_from(rows, cols, vals, settle: np.ndarray):
     settle = np.asarray(settle)
     n = len(settle)
     if n <= DENSE_KERNEL:
-        k = np.zeros((n, n))
-        np.add.at(k, (rows, cols), vals)
+        k = np.bincount(np.asarray(rows) * n + cols, vals, n * n).reshape(n, n)  # (as np.add.at into zeros)
         return k[settle]  # unstable faces: the row of the face they settle on
     k = csr_matrix((vals, (rows, cols)), shape=(n, n))
     k.sum_duplicates()
