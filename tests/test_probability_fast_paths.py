@@ -7,11 +7,14 @@ import numpy as np
 import pytest
 from scipy.sparse import csr_matrix
 
-from analyzer import analyze_part, markov
+from analyzer import PlanParams, analyze_part, markov
 from analyzer.digraph import strong_components
+from analyzer.feeder import Feeder
 from analyzer.gaussmap import first_least, stable_order
 from analyzer.probability import Wobbling, _closure, _reach_bits
-from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn, kernel_of, moves_at, stable_block
+from analyzer.shapes import random_polytope
+from analyzer.spectrum import choose_tilt, tilt_candidates
+from analyzer.wobble import _TURN_QUICK, TWO_PI, _turn, kernel_from, kernel_of, moves_at, stable_block
 
 MESHES = Path(__file__).parent / "meshes"
 
@@ -159,3 +162,73 @@ def test_stable_block_is_the_kernels_block(name):
         assert np.array_equal(_bits(block), _bits(kern[np.ix_(idx, idx)]))
         a, b = markov.Chain(kern, stable), markov.Chain(None, stable, block)
         assert np.array_equal(a.rec, b.rec) and np.array_equal(a.label, b.label) and a.n == b.n
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_reach_bits_of_kept_faces_are_the_full_sets_restricted(seed):
+    """``_reach_bits`` with ``keep`` (the kernel check's stable and resting faces): bit i of
+    a face's set is face keep[i] of its full reachable set, on random digraphs with cycles,
+    for a few faces kept, most of them, and all."""
+    rng = np.random.default_rng(seed)
+    n = 20 + 300 * seed
+    src = np.concatenate([rng.integers(0, n, 2 * n), np.arange(n - 1)])
+    dst = np.concatenate([rng.integers(0, n, 2 * n) // (1 + seed), np.arange(1, n)])
+    keep = rng.random(len(src)) < 0.5
+    src, dst = src[keep], dst[keep]
+    full = _reach_bits(n, src, dst)
+    for share in (0.05, 0.7, 1.0):
+        kept = np.flatnonzero(rng.random(n) < share) if share < 1 else np.arange(n)
+        want = [sum(1 << i for i, f in enumerate(kept.tolist()) if bits >> f & 1) for bits in full]
+        assert _reach_bits(n, src, dst, kept) == want
+
+
+def test_dense_kernel_sums_are_numpys_add_at():
+    """The dense kernels' entries (``kernel_from``, ``stable_block``) summed as np.add.at
+    into zeros sums them: repeated entries, signed zeros, bit for bit."""
+    rng = np.random.default_rng(3)
+    n = 40
+    settle = np.where(rng.random(n) < 0.7, np.arange(n), 0)
+    settle[0] = 0
+    rows, cols = rng.integers(0, n, 3000), rng.integers(0, n, 3000)
+    vals = rng.random(3000) * 10.0 ** rng.integers(-20, 1, 3000)
+    vals[:50] = -0.0
+    want = np.zeros((n, n))
+    np.add.at(want, (rows, cols), vals)
+    assert np.array_equal(_bits(kernel_from(rows, cols, vals, settle)), _bits(want[settle]))
+
+
+@pytest.mark.parametrize("name", ["angle_block.STL", "plate_holes.STL", "idler_riser.STL", "octagonal_pocket.stl",
+                                  "round.stl", "tube.obj", "not_convex.obj", "polytope-40-seed2"])
+def test_tilt_choice_weighs_only_what_can_decide(name):
+    """``Wobbling.tilts`` skips the costs that cannot decide (an action with one candidate
+    tilt, the slowest start's wobbles of tilts not stuck least): the same tilts as
+    ``choose_tilt`` weighing the whole cost of every candidate.  (The paper model's
+    40-point polytope, planned as its advice plans it again, has candidates stuck on
+    different numbers of faces.)"""
+    if name.startswith("polytope"):
+        plan = analyze_part(random_polytope(np.random.default_rng(2), 40), com=(0.02, -0.03, 0.01),
+                            params=PlanParams(model="paper"), feeder=Feeder(tilt_accuracy_deg=0.0, max_wobbles=3))
+    else:
+        plan = analyze_part(MESHES / name)
+    stuck_differ = False
+    feeder, stable = plan.feeder, np.asarray(plan.transitions.stable)
+    strategies = [type("S", (), {"actions": actions})() for actions, _ in plan.probabilities.strategies]
+    wobbling = Wobbling(plan.faces, plan.transitions, plan.com, feeder)
+    wobbling.tilts(plan.spectrum, plan.hierarchy, strategies)
+    accuracy, q = math.radians(feeder.tilt_accuracy_deg), feeder.settle_probability
+    span = lambda k: (float(plan.spectrum.tilt_lo[k]), float(plan.spectrum.tilt_hi[k]), feeder.max_tilt, accuracy)
+    for k, chosen in wobbling.chosen.items():
+        moving = stable & ~(plan.hierarchy.recurrent_at(k) & plan.hierarchy.resting)
+        chains = {t: wobbling.made[t][2] for t in tilt_candidates(*span(k))}
+        counts = {t: (int((c.recurrent_states() & moving).sum()), c.worst_repetitions(q, cap=feeder.max_repetitions + 1))
+                  for t, c in chains.items()}
+        stuck_differ |= len({c[0] for c in counts.values()}) > 1
+        least = min(counts.values())
+        tied = sum(c == least for c in counts.values()) > 1
+
+        def cost(tilt):
+            if tied and counts[tilt] == least:
+                return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
+            return counts[tilt] + (0.0,)
+        assert chosen == choose_tilt(*span(k), cost)
+    assert stuck_differ == name.startswith("polytope")  # (the case steps)
