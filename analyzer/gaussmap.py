@@ -166,7 +166,7 @@ class GaussMap(ReadOnlyArrays):
                 along, side, w, e1, e2 = along[moved], side[moved], w[moved], e1[moved], e2[moved]
                 pt0, pt1 = x0[side] + along * d0[side], x1[side] + along * d1[side]
                 nu = w + pt0[:, None] * e1 + pt1[:, None] * e2
-                nu /= np.sqrt(np.add.reduce(nu * nu, axis=1))[:, None]
+                nu /= np.sqrt(np.add.reduce(nu * nu, axis=1))[:, None]  # (np.linalg.norm's sums)
                 go = cross_[moved]
                 roll = ~go
                 if roll.any():
