@@ -134,41 +134,45 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     n_i, n_j = faces.normals[src], faces.normals[dst]
     inward = -(n_j - np.einsum("ij,ij->i", n_j, n_i)[:, None] * n_i)
     inward /= np.linalg.norm(inward, axis=1)[:, None]
-    foot = com + height[src, None] * n_i
+    h_src, on_stable = height[src], stable[src]
+    foot = com + h_src[:, None] * n_i
     s = np.einsum("ij,ij->i", foot - a, inward)
     tol = 1e-9 * faces.size
     # A stable face's foot counts as inside (within the planner's tolerance).
-    s = np.where(stable[src], np.maximum(s, 0.0), s)
-    exit_ = stable[src] | (s > tol)
-    entry = ~stable[src] & (s < -tol)
-    along = b - a
-    along /= np.linalg.norm(along, axis=1)[:, None]
+    s = np.where(on_stable, np.maximum(s, 0.0), s)
+    exit_ = on_stable | (s > tol)
+    entry = ~on_stable & (s < -tol)
+    d = b - a
+    along = d / np.linalg.norm(d, axis=1)[:, None]
     u, v = _frame(faces.normals)
-    angle = lambda x, f: np.arctan2(np.einsum("ij,ij->i", x, v[f]), np.einsum("ij,ij->i", x, u[f]))
+    u_src, v_src = u[src], v[src]
+    angle = lambda x, u, v: np.arctan2(np.einsum("ij,ij->i", x, v), np.einsum("ij,ij->i", x, u))
     out = -inward  # from the foot towards the edge
-    normal = angle(out, src)
+    normal = angle(out, u_src, v_src)
     # An edge's directions from the foot: from its first corner to its second in the face's
     # counter-clockwise order for an exit edge, the other way round for an entry edge.
     # Adjacent edges share corners, so a stable face's sectors tile the circle exactly (an
     # edge the foot lies on spans a half-turn).
-    ccw = np.einsum("ij,ij->i", cross(a - faces.centroids[src], b - faces.centroids[src]), n_i) > 0
+    centroid = faces.centroids[src]
+    ccw = np.einsum("ij,ij->i", cross(a - centroid, b - centroid), n_i) > 0
     first, second = np.where(ccw[:, None], a, b), np.where(ccw[:, None], b, a)
-    at_first, at_second = angle(first - foot, src), angle(second - foot, src)
+    at_first, at_second = angle(first - foot, u_src, v_src), angle(second - foot, u_src, v_src)
     width = _turn(at_second - at_first)
     lo = np.where(exit_, _turn(at_first - normal + math.pi) - math.pi, 0.0)
     hi = np.where(exit_, lo + width, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tan_edge = np.where(s > 0, s / height[src], 0.0)
+        tan_edge = np.where(s > 0, s / h_src, 0.0)
     # Unfolding keeps a direction's angle to the edge: the gain is the edge's angle in dst's
     # frame less its angle in src's.
-    unfold = angle(along, dst) - angle(along, src)
+    unfold = angle(along, u[dst], v[dst]) - angle(along, u_src, v_src)
     n = faces.n
     order = stable_order(src.astype(np.int64) * n + dst)
     # The span of an unstable face: its entry sectors are contiguous, so it runs from the
     # sector no other one ends at, over their total width.
-    span_start, span_width = _spans(n, src, entry, _turn(at_second), _turn(at_first - at_second))
-    seg = np.linalg.norm(a + np.clip(np.einsum("ij,ij->i", foot - a, b - a) / np.einsum("ij,ij->i", b - a, b - a),
-                                     0.0, 1.0)[:, None] * (b - a) - foot, axis=1)
+    in_start, in_width = _turn(at_second), _turn(at_first - at_second)
+    span_start, span_width = _spans(n, src, entry, in_start, in_width)
+    seg = np.linalg.norm(a + (np.einsum("ij,ij->i", foot - a, d) / np.einsum("ij,ij->i", d, d)).clip(0.0, 1.0)[:, None]
+                         * d - foot, axis=1)
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order))
     # Nearest segment; where two tie (the nearest point is their corner), the one whose line
@@ -177,9 +181,8 @@ def tips(faces: Faces, com: np.ndarray, stable: np.ndarray) -> Tips:
     nearest = np.where(stable, -1, rank[first_row])
     return Tips(src=src[order], dst=dst[order], exit=exit_[order], lo=lo[order], hi=hi[order],
                 tan_edge=tan_edge[order], normal=normal[order], entry=entry[order],
-                in_start=np.where(entry, _turn(at_second), 0.0)[order],
-                in_width=np.where(entry, _turn(at_first - at_second), 0.0)[order],
-                tan_edge_in=np.where(entry, -s / height[src], 0.0)[order], span_start=span_start,
+                in_start=np.where(entry, in_start, 0.0)[order], in_width=np.where(entry, in_width, 0.0)[order],
+                tan_edge_in=np.where(entry, -s / h_src, 0.0)[order], span_start=span_start,
                 span_width=span_width, nearest=nearest,
                 unfold=_turn(unfold)[order], stable=stable.copy())
 
@@ -251,9 +254,12 @@ def tilted_landing(settle: np.ndarray):
     tipping and rolling back as the tilt rises and falls, until it rests on a stable face
     with the table flat."""
     settle = np.asarray(settle)
+    made = []  # (tips, its _QuasiStatic): a part's edge tables, built once for every call
 
     def landing(t: Tips, first: np.ndarray, tilts: np.ndarray) -> tuple:
-        return _QuasiStatic(t, settle).run(first, tilts)
+        if not made or made[0] is not t:
+            made[:] = t, _QuasiStatic(t, settle)
+        return made[1].run(first, tilts)
 
     return landing
 
@@ -405,8 +411,8 @@ class _QuasiStatic:
         if len(count) and count.max() > _FEW_EDGES:
             item, row = self._near_pairs(items, key)
         else:
-            item = np.repeat(np.arange(len(items)), count)
-            row = np.arange(len(item)) + np.repeat(first[items.face] - (np.cumsum(count) - count), count)
+            item = np.arange(len(items)).repeat(count)
+            row = np.arange(len(item)) + (first[items.face] - (count.cumsum() - count)).repeat(count)
         c, v = wide_start[row], wide_width[row]
         a, w = items.start[item], items.width[item]
         meet = (_turn(c - a) < w) | (_turn(a - c) < v)
@@ -436,12 +442,12 @@ class _QuasiStatic:
         span = widest[f] + w + 2 * _WINDOW_MARGIN
         whole = span >= TWO_PI  # the window goes round: every edge of the face
         low = f * 2 * TWO_PI + _turn(a - widest[f]) - _WINDOW_MARGIN
-        lo = np.searchsorted(keys, low, side="left")
-        hi = np.where(whole, lo, np.searchsorted(keys, low + span, side="right"))
+        lo = keys.searchsorted(low, side="left")
+        hi = np.where(whole, lo, keys.searchsorted(low + span, side="right"))
         lo = np.where(whole, 0, lo)
         size = np.where(whole, count[f], hi - lo)
-        item = np.repeat(np.arange(len(items)), size)
-        at = np.arange(len(item)) - np.repeat(np.cumsum(size) - size, size)
+        item = np.arange(len(items)).repeat(size)
+        at = np.arange(len(item)) - (size.cumsum() - size).repeat(size)
         row = np.where(whole[item], first[f][item] + at, rows[np.minimum(lo[item] + at, len(rows) - 1)])
         mine = row_face[row] == f[item]  # (a window's margin can reach a neighbouring face's run)
         order = stable_order(item[mine] * len(row_face) + row[mine])
@@ -465,7 +471,7 @@ class _QuasiStatic:
         # piece (sorted) ends gap p + item[p] and starts the next one.
         order = np.lexsort((rel, item))
         item, rel, size = item[order], rel[order], size[order]
-        owner = np.repeat(np.arange(len(items)), np.bincount(item, minlength=len(items)) + 1)
+        owner = np.arange(len(items)).repeat(np.bincount(item, minlength=len(items)) + 1)
         at = np.arange(len(item)) + item
         g0, g1 = np.zeros(len(owner)), items.width[owner]
         g0[at + 1] = rel + size
@@ -504,7 +510,7 @@ class _QuasiStatic:
         floats, dst = self.table["exit"]
         c, v, phi, tan_e, gain = floats.take(row, axis=1)[:5]
         mine = items.f.take(item, axis=1)
-        beta = np.arccos(np.clip(tan_e / mine[4], 0.0, 1.0))
+        beta = np.arccos((tan_e / mine[4]).clip(0.0, 1.0))
         rel, size = _overlap(c, v, _turn(phi - beta), 2 * beta)
         return self._cut(items, item, mine, _turn(c + rel), size, dst[row], gain, tan_e, phi)
 
@@ -540,7 +546,7 @@ class _QuasiStatic:
                 # (paths shorter than MAX_ROLL columns cannot hold MAX_ROLL tips)
                 far = ~seen & ((items.path >= 0).sum(axis=1) >= MAX_ROLL) if items.path.shape[1] >= MAX_ROLL else None
                 if far is not None and far.any():
-                    rows = np.flatnonzero(far)
+                    rows = far.nonzero()[0]
                     if phase == "rising":
                         # Still rolling after MAX_ROLL tips: a part rolling down like a ball
                         # or a wheel on a path that has not closed yet; it stops on any face
@@ -554,7 +560,7 @@ class _QuasiStatic:
                     items = items.take(~far)
                     seen = seen[~far]
                 if seen.any():
-                    rows = np.flatnonzero(seen)
+                    rows = seen.nonzero()[0]
                     if phase == "rising":
                         # Round a loop of faces (a part rolling like a wheel): it stops
                         # wherever the table's return finds it, each face of the loop equally
@@ -674,10 +680,10 @@ def stable_block(m: Moves, stable: np.ndarray) -> np.ndarray:
     rest = np.flatnonzero(stable)
     at = np.zeros(len(stable), dtype=np.int64)
     at[rest] = np.arange(len(rest))
-    k = np.zeros((len(rest), len(rest)))
-    np.add.at(k, (at[np.concatenate([m.src, rest])], at[np.concatenate([m.face, rest])]),
-              np.concatenate([m.p, m.stay[rest]]))
-    return k
+    size = len(rest)
+    # (np.bincount adds in the order np.add.at would, into zeros: the same sums, quicker)
+    return np.bincount(at[np.concatenate([m.src, rest])] * size + at[np.concatenate([m.face, rest])],
+                       np.concatenate([m.p, m.stay[rest]]), size * size).reshape(size, size)
 
 
 def kernel_from(rows, cols, vals, settle: np.ndarray):
@@ -687,8 +693,7 @@ def kernel_from(rows, cols, vals, settle: np.ndarray):
     settle = np.asarray(settle)
     n = len(settle)
     if n <= DENSE_KERNEL:
-        k = np.zeros((n, n))
-        np.add.at(k, (rows, cols), vals)
+        k = np.bincount(np.asarray(rows) * n + cols, vals, n * n).reshape(n, n)  # (as np.add.at into zeros)
         return k[settle]  # unstable faces: the row of the face they settle on
     k = csr_matrix((vals, (rows, cols)), shape=(n, n))
     k.sum_duplicates()
