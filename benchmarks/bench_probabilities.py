@@ -2,8 +2,9 @@
 asserted): on bench_planner.py's generated files (10k-200k triangles) and tests/meshes, the
 best of a few runs of analyze_part(path), the part of it spent in the probability block
 (``probability.Wobbling``: building it, choosing the tilts, the odds; timed inside the same
-runs, so both see the same machine load), and their ratio against the rest (the planner as it was: the target is at most 0.5),
-with the block's own split (drop model, wobble kernels, Markov chains, kernel check).
+runs, so both see the same machine load), and their ratio against the rest (the planner as
+it was: the target is at most 0.5), with the block's own split (drop model, wobble kernels,
+Markov chains, kernel check).  Times are CPU seconds of this process.
 
     python benchmarks/bench_probabilities.py [--quick] [--repeat N]
 """
@@ -47,23 +48,25 @@ class Timer:
         inner = getattr(module, name)
 
         def timed(*args, **kwargs):
-            t = time.perf_counter()
+            t = time.process_time()
             try:
                 return inner(*args, **kwargs)
             finally:
-                self.seconds[label] += time.perf_counter() - t
+                self.seconds[label] += time.process_time() - t
 
         setattr(module, name, timed)
 
 
 def measure(path: Path, repeat: int, timer: Timer) -> tuple:
-    """(best total seconds, the block's seconds and split in that run, plan)."""
+    """(best total seconds, the block's seconds and split in that run, plan).  CPU seconds
+    of this process (as bench_planner.py's): other jobs on a shared machine spread wall
+    times 2-3x for the same code (measured 2026-12-24), CPU times far less."""
     best = None
     for _ in range(repeat):
         timer.seconds.clear()
-        t = time.perf_counter()
+        t = time.process_time()
         plan = analyze_part(path)
-        total = time.perf_counter() - t
+        total = time.process_time() - t
         if best is None or total < best[0]:
             best = (total, dict(timer.seconds), plan)
     return best
