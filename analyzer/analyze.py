@@ -98,6 +98,11 @@ class PlanParams:
         return asdict(self)
 
 
+#: The defaults of an ``analyze_part`` call, made once (the records are frozen, and
+#: checking their settings costs a part's fixed time again on every call).
+_DEFAULT_PARAMS, _DEFAULT_FEEDER, _NO_DECLARATION = PlanParams(), Feeder(), PoseDeclaration()
+
+
 @dataclass(frozen=True)
 class Target:
     """What the user wants the part to rest on: explicit face ids, or every resting face
@@ -212,8 +217,8 @@ def analyze_part(mesh_or_path, com=None, params: PlanParams | None = None, initi
 
 
 def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses, rigid_assembly, inertia) -> PartPlan:
-    params = params or PlanParams()
-    feeder = feeder or Feeder()
+    params = params or _DEFAULT_PARAMS
+    feeder = feeder or _DEFAULT_FEEDER
     mesh = None
     again = mesh_or_path if isinstance(mesh_or_path, PartPlan) else None
     if again is not None:  # planning a part again (advice.py): its hull, and its COM unless given
@@ -307,7 +312,7 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
                             f"direction; the nearest is face {nearest[0]} at {np.degrees(nearest[1]):.2f}°")
 
     # -- poses: the resting faces up to the part's symmetry, every answer in poses (poses.py)
-    poses = part_poses(faces, c, resting, params.symmetry_tol, declared_poses or PoseDeclaration(), planner,
+    poses = part_poses(faces, c, resting, params.symmetry_tol, declared_poses or _NO_DECLARATION, planner,
                        init_bits, tuple(outcomes), None if target_result is None else target_result.faces,
                        None if target_result is None else target_result.strategy, params.budget)
     strategies = list(outcomes) + list(feasible_outcomes) + ([target_result.strategy] if target_result else []) \

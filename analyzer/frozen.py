@@ -23,11 +23,23 @@ class ReadOnlyArrays:
     tuple, is made read-only after construction."""
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            value = getattr(self, name)
             if isinstance(value, np.ndarray):
                 readonly(value)
             elif isinstance(value, tuple):
                 for item in value:
                     if isinstance(item, np.ndarray):
                         readonly(item)
+
+
+#: Each record class's field names (``dataclasses.fields`` builds its list anew per call,
+#: and a plan builds a few dozen records).
+_FIELDS: dict = {}
+
+
+def _field_names(cls) -> tuple:
+    names = _FIELDS.get(cls)
+    if names is None:
+        names = _FIELDS[cls] = tuple(f.name for f in fields(cls))
+    return names

@@ -147,7 +147,28 @@ def tilt_candidates(lo: float, hi: float, max_tilt: float, accuracy: float, coun
     """The tilts ``choose_tilt`` weighs for a step of window (lo, hi): ``count`` evenly
     spaced tilts of ``tilt_range`` (one if it is a single tilt).  Radians."""
     first, last = tilt_range(lo, hi, max_tilt, accuracy)
-    return np.unique(np.linspace(first, last, count)).tolist()
+    out: list = []
+    for t in _linspace(float(first), float(last), count):  # ascending: equal tilts are neighbours
+        if not out or t != out[-1]:
+            out.append(t)
+    return out
+
+
+def _linspace(first: float, last: float, count: int) -> list:
+    """``np.linspace(first, last, count).tolist()`` for floats first <= last, in numpy's
+    arithmetic (i * step + first, the last one ``last`` itself) on Python floats: the
+    numpy call costs more than the few tilts it makes."""
+    delta = last - first
+    if count < 2:
+        return [0.0 * delta + first] if count == 1 else []
+    div = count - 1
+    step = delta / div
+    if step == 0:  # numpy's order for a step too small to represent
+        values = [i / div * delta + first for i in range(count)]
+    else:
+        values = [i * step + first for i in range(count)]
+    values[-1] = last
+    return values
 
 
 def choose_tilt(lo: float, hi: float, max_tilt: float, accuracy: float, cost, count: int = TILT_CANDIDATES) -> float:

@@ -133,6 +133,7 @@ class _Geometry:
         self._h_col, self._abs_h_col, self._spread_col = (x[:, None] for x in (self.height, np.abs(self.height),
                                                                                self.spread))
         self.tree = cKDTree(self.normals) if self.n > DENSE_FACES else None
+        self._normals_t = self.normals.T[:, None, :]  # (3, 1, n): ``nearest``'s coordinates
         self.weighted = (self.normals * self.areas[:, None]).T  # Kabsch's area-weighted normals
         self.rows = np.arange(self.n)
         self.probe = np.argsort(-self.areas, kind="stable")[:8]
@@ -280,8 +281,11 @@ class _Geometry:
         """(dist, idx), each (m, k): the k faces whose normals are nearest to each of the
         m ``moved`` normals, nearest first."""
         if self.tree is None:
-            d0, d1, d2 = (moved[:, c, None] - self.normals[:, c] for c in range(3))
-            dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)  # the tree's sum, in its order
+            # The three coordinates' differences in one (3, m, n) array, squared and summed
+            # as the tree sums them, in its order.
+            d = moved.T[:, :, None] - self._normals_t
+            sq = d * d
+            dist = np.sqrt(sq[0] + sq[1] + sq[2])
             if k == 1:
                 idx = np.argmin(dist, axis=1)[:, None]  # the first nearest, as a stable sort's
             else:
