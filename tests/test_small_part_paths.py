@@ -41,3 +41,77 @@ def test_cross_broadcasts_as_numpy():
         a, b = rng.normal(size=sa), rng.normal(size=sb)
         assert np.array_equal(cross(a, b), np.cross(a, b))
     assert cross(np.array([1, 0, 0]), np.array([0, 1, 0])).dtype == np.cross([1, 0, 0], [0, 1, 0]).dtype
+
+
+def _obj_texts() -> dict:
+    """name: (OBJ text, whether it is plain enough for ``_plain_obj_arrays``)."""
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(9, 3))
+    v = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in pts.tolist())
+    v_exp = "".join(f"v {x:.6e} {y:+.3E} {z:.17g}\n" for x, y, z in pts.tolist())
+    tris = [(1, 2, 3), (1, 3, 4), (2, 5, 6), (7, 8, 9), (1, 4, 2), (5, 6, 2)]
+    f = "".join(f"f {a} {b} {c}\n" for a, b, c in tris)
+    f_unused = "".join(f"f {a} {b} {c}\n" for a, b, c in tris if 7 not in (a, b, c))  # vertices 7-9 unused
+    return {
+        "plain": (v + f, True),
+        "comments": ("# made by hand\n#\n" + v + "\n# faces\n\n" + f + "# end\n", True),
+        "crlf": ((v + f).replace("\n", "\r\n"), True),
+        "unused": (v + f_unused, True),
+        "exponents": (v_exp + f, True),
+        "interleaved": ("".join(v.splitlines(keepends=True)[:4]) + "f 1 2 3\n" + "".join(v.splitlines(keepends=True)[4:])
+                        + f, True),
+        "spaces": (v.replace("v ", "v  ") + f.replace("f ", "f  ").replace("\n", "  \n"), True),
+        "no trailing newline": ((v + f).rstrip("\n"), True),
+        "indented": (v + f.replace("f ", " f "), False),
+        "tabs": (v.replace(" ", "\t") + f, False),
+        "slashes": (v + f.replace(" 3", " 3/1"), False),
+        "quad": (v + f + "f 1 2 3 4\n", False),
+        "normals": (v + "vn 0 0 1\n" + f, False),
+        "group": ("g a\n" + v + f, False),
+        "object": ("o a\n" + v + f, False),
+        "material": (v + "usemtl red\n" + f, False),
+        "colours": (v.replace("\n", " 0.5 0.5 0.5\n") + f, False),
+        "trailing comment": (v + f.replace("\n", " # x\n"), False),
+        "negative index": (v + f + "f -1 -2 -3\n", False),
+        "zero index": (v + f + "f 0 1 2\n", False),
+        "index too large": (v + f + "f 1 2 10\n", False),
+        "no faces": (v, False),
+        "bad number": (v.replace("v ", "v x", 1) + f, False),
+    }
+
+
+@pytest.mark.parametrize("name", list(_obj_texts()))
+def test_plain_obj_parse_is_trimeshs(name):
+    """The thin OBJ path reads exactly what trimesh's parser reads (the same vertices, bit
+    for bit, and faces), or leaves the file to it."""
+    from analyzer.meshio import _obj_arrays, _plain_obj_arrays
+    text, plain = _obj_texts()[name]
+    data = text.encode("ascii")
+    ours = _plain_obj_arrays(data)
+    assert (ours is not None) == plain
+    if plain:
+        v, f = _obj_arrays(data)
+        assert ours[0].dtype == np.float64 and ours[0].tobytes() == np.asarray(v, dtype=np.float64).tobytes()
+        assert ours[1].dtype == np.int64 and np.array_equal(ours[1], f)
+
+
+def test_plain_obj_load_is_the_trimesh_parse(tmp_path, monkeypatch):
+    """load_mesh of a plain OBJ (the real one and the texts above) through the thin path
+    and through trimesh's parser: the same mesh, repairs and errors."""
+    import analyzer.meshio as meshio
+    from pathlib import Path
+    paths = [Path(__file__).parent / "meshes" / "not_convex.obj"]
+    for i, (text, _) in enumerate(_obj_texts().values()):
+        paths.append(tmp_path / f"m{i}.obj")
+        paths[-1].write_text(text)
+
+    def load(path):
+        try:
+            mesh = meshio.load_mesh(path)
+        except Exception as exc:  # flat or bad files: the same error either way
+            return type(exc).__name__, str(exc)
+        return mesh.vertices.tobytes(), mesh.faces.tobytes(), mesh.metadata
+
+    fast = [load(p) for p in paths]
+    monkeypatch.setattr(meshio, "_plain_obj_arrays", lambda data: None)
+    assert fast == [load(p) for p in paths]
