@@ -28,7 +28,7 @@ import numpy as np
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .hull import Faces
-from .vectors import cross
+from .vectors import cross, norms
 
 MODELS = ("physical", "paper")
 
@@ -103,14 +103,14 @@ def edge_geometry(faces: Faces, com: np.ndarray) -> EdgeGeometry:
     # hundredths of a degree apart is not perpendicular to the edge it shares, and the
     # skew, amplified by a small dihedral angle, moved feet across the edge.)
     inward = cross(n_i, b - a)
-    inward /= np.linalg.norm(inward, axis=1)[:, None]
+    inward /= norms(inward)[:, None]
     inward *= np.sign(np.einsum("ij,ij->i", faces.centroids[src] - a, inward))[:, None]
     s_line = np.einsum("ij,ij->i", foot - a, inward)
     seg = b - a
     length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-300)
     t = np.clip(np.einsum("ij,ij->i", foot - a, seg) / length2, 0.0, 1.0)
     nearest = a + t[:, None] * seg
-    s_seg = np.linalg.norm(foot - nearest, axis=1)
+    s_seg = norms(foot - nearest)
     geometry = EdgeGeometry(src=src, dst=dst, height=height, s_line=s_line, inward=inward, nearest=nearest,
                             s_seg=s_seg)
     _LAST_GEOMETRY[faces] = (key, geometry)

@@ -22,7 +22,7 @@ from .digraph import strong_components, unique_inverse, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .vectors import cross as _cross
-from .vectors import unique_rows
+from .vectors import norm, norms, unique_rows
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
 #: integrates fourth powers of the coordinates, which overflow float64 beyond about 1e76.
@@ -112,7 +112,7 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
         raise GeometryError(f"coordinates up to {biggest:.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
     lo, hi = bounds(pts)
-    size = float(np.linalg.norm(hi - lo))
+    size = norm(hi - lo)
     if not size > 0:
         raise GeometryError("all vertices coincide")
     centre = (lo + hi) / 2.0
@@ -147,13 +147,13 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
     a, b, c = np.take(verts, tri.T, axis=0)
     cross = _cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
-    tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+    tri_area = 0.5 * norms(cross)
     # A face's normal is its vector area's direction, and its plane the one through its
     # outermost corner: functions of the face's boundary alone.  (Qhull's merged planes
     # depend on the order it merged facets in, so a symmetric part's faces came out up to
     # 2e-5 rad apart; see tests/test_symmetry.py.)
     vector_area = _face_sums(group, cross, n_groups)
-    normals = vector_area / np.linalg.norm(vector_area, axis=1)[:, None]
+    normals = vector_area / norms(vector_area)[:, None]
     top = np.full(n_groups, -np.inf)
     own = normals[group]
     np.maximum.at(top, group, np.max(np.stack([np.einsum("ij,ij->i", own, p) for p in (a, b, c)]), axis=0))
@@ -269,7 +269,7 @@ def _polygon(pts, n):
     """One face's corners (given in vertex-id order) counter-clockwise, the per-face
     arithmetic."""
     u = _cross(n, (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0))
-    u /= np.linalg.norm(u)
+    u /= norm(u)
     v = _cross(n, u)
     c = pts.mean(axis=0)
     ang = np.arctan2((pts - c) @ v, (pts - c) @ u)
@@ -279,7 +279,7 @@ def _polygon(pts, n):
 def _plane_basis(normals):
     axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     u = _cross(normals, axis)
-    u /= np.linalg.norm(u, axis=1)[:, None]
+    u /= norms(u)[:, None]
     return u, _cross(normals, u)
 
 

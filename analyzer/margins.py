@@ -48,7 +48,7 @@ from .cover import SetCover, from_bits, to_bits
 from .digraph import reached
 from .hull import Faces
 from .spectrum import Spectrum
-from .vectors import unique_rows
+from .vectors import norm, norms, unique_rows
 
 #: The COM tolerance when the catalog does not set one: 1 % of the part's size (its
 #: diameter), about what density variation, inserts and CAD-versus-made differences give.
@@ -95,10 +95,10 @@ def part_size(faces: Faces) -> float:
     Unlike the bounding-box diagonal it does not change when the part is turned, so a
     relative margin or tolerance does not either."""
     pts, _ = unique_rows(np.concatenate(faces.polygons))
-    a = pts[np.argmax(np.linalg.norm(pts - pts[0], axis=1))]
-    b = pts[np.argmax(np.linalg.norm(pts - a, axis=1))]
-    lower = float(np.linalg.norm(a - b))
-    rad = np.linalg.norm(pts - (a + b) / 2, axis=1)
+    a = pts[np.argmax(norms(pts - pts[0]))]
+    b = pts[np.argmax(norms(pts - a))]
+    lower = norm(a - b)
+    rad = norms(pts - (a + b) / 2)
     # |x - y| <= |x - centre| + |y - centre|: only points this far out can end a longer chord.
     cand = pts[rad >= lower - rad.max()]
     best = lower
@@ -216,8 +216,8 @@ class PlanMargins:
 
 def _unit(v) -> tuple:
     v = np.asarray(v, dtype=float)
-    norm = float(np.linalg.norm(v))
-    return tuple((v / norm).tolist()) if norm > 0 else (0.0, 0.0, 0.0)
+    length = norm(v)
+    return tuple((v / length).tolist()) if length > 0 else (0.0, 0.0, 0.0)
 
 
 def _first_min(values: np.ndarray) -> int:
@@ -249,9 +249,9 @@ class _Geometry:
         line_foot = self.foot - g.s_line[:, None] * g.inward
         q = g.nearest if model == "physical" else line_foot
         s = g.s_seg if model == "physical" else g.s_line
-        self.r = np.linalg.norm(self.com - q, axis=1)
+        self.r = norms(self.com - q)
         away = self.foot - q
-        norm = np.linalg.norm(away, axis=1)
+        norm = norms(away)
         self.s_hat = np.where((norm > 1e-300)[:, None], away / np.maximum(norm, 1e-300)[:, None], g.inward)
         self.flat = np.isneginf(trans.angle)
         # phi: the angle, or the one a transition leaving flat would have (same formula).

@@ -44,7 +44,7 @@ from .bodies import body_labels, check_bodies
 from .digraph import components
 from .errors import GeometryError, MeshError
 from .hull import MAX_COORD, bounds
-from .vectors import cross
+from .vectors import cross, norm
 
 #: Refuse meshes with more triangles than this unless the caller raises the limit.
 MAX_TRIANGLES = 5_000_000
@@ -458,7 +458,7 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     if not len(vertices):
         return vertices
     columns = np.sort(np.ascontiguousarray(vertices.T), axis=1)  # each axis's values, ascending
-    size = float(np.linalg.norm(columns[:, -1] - columns[:, 0]))
+    size = norm(columns[:, -1] - columns[:, 0])
     gaps = np.diff(columns, axis=1)
     # An axis has values to chain when two distinct ones are no more than the tolerance apart.
     close = np.any((gaps > 0) & ~(gaps > tol * size), axis=1).tolist()
@@ -499,7 +499,7 @@ def _check_solid(path: Path, vertices: np.ndarray) -> None:
         raise GeometryError(f"{path}: only {len(vertices)} distinct vertices, not a solid")
     centred = vertices - vertices.mean(axis=0)
     lo, hi = bounds(vertices)
-    size = float(np.linalg.norm(hi - lo))
+    size = norm(hi - lo)
     _, _, axes = np.linalg.svd(centred.T @ centred)
     lo, hi = bounds(centred @ axes.T)
     extents = hi - lo  # along the principal axes, widest first

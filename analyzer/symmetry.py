@@ -34,7 +34,7 @@ from scipy.spatial import cKDTree
 
 from .frozen import ReadOnlyArrays
 from .hull import Faces
-from .vectors import cross
+from .vectors import cross, norms
 
 #: Hulls of at most this many faces find a moved normal's nearest faces in the full
 #: distance matrix (a few numpy calls) instead of a KD-tree (whose build and queries cost
@@ -126,9 +126,9 @@ class _Geometry:
         starts = np.concatenate([[0], np.cumsum([len(p) for p in faces.polygons])[:-1]])
         corners = np.vstack(faces.polygons) - com
         face_of = np.repeat(np.arange(self.n), [len(p) for p in faces.polygons])
-        self.reach = np.maximum.reduceat(np.linalg.norm(corners, axis=1), starts)
+        self.reach = np.maximum.reduceat(norms(corners), starts)
         tangent = corners - self.height[face_of, None] * self.normals[face_of]
-        self.spread = np.maximum.reduceat(np.linalg.norm(tangent, axis=1), starts)
+        self.spread = np.maximum.reduceat(norms(tangent), starts)
         # ``misfit``'s per-face factors for every face as the row i (assign's (n, k) tables)
         self._h_col, self._abs_h_col, self._spread_col = (x[:, None] for x in (self.height, np.abs(self.height),
                                                                                self.spread))
@@ -162,7 +162,7 @@ class _Geometry:
                  - np.searchsorted(self._sorted_h, h - self.length, side="left"))
         ranked = decent[np.lexsort((decent, -self.areas[decent], count))]
         a = int(ranked[0])
-        sines = np.linalg.norm(cross(self.normals, self.normals[a]), axis=1)
+        sines = norms(cross(self.normals, self.normals[a]))
         wide = ranked[sines[ranked] >= 0.5]
         if len(wide):
             return a, int(wide[0])
@@ -258,7 +258,7 @@ class _Geometry:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
         off = self.normals @ np.swapaxes(rots, -1, -2) - self.normals[perms]
-        gap = _row_norms(off)
+        gap = norms(off)
         return self.misfit(self.rows, perms, gap).max(axis=-1)
 
     def misfit(self, i, j, gap):
@@ -344,9 +344,9 @@ class _Geometry:
         if self.tree is None:
             return self.assign(now, self.rows)[0]
         k = idx.shape[1]
-        shift = _row_norms(now - moved)
+        shift = norms(now - moved)
         images = self.normals[idx]
-        gap = _row_norms(now[:, None, :] - images)
+        gap = norms(now[:, None, :] - images)
         cost = self.misfit(None, idx, gap)
         pick = np.argmin(cost, axis=1)
         least = cost[self.rows, pick]
@@ -363,13 +363,8 @@ class _Geometry:
         return new
 
 
-def _row_norms(x: np.ndarray) -> np.ndarray:
-    """The lengths of the vectors along the last axis (of length 3), summed as
-    ``np.linalg.norm`` sums them, (x0^2 + x1^2) + x2^2: numpy's reduction over so short an
-    axis costs several times the columns' two additions (tests/test_fixed_cost_paths.py
-    checks the bits)."""
-    sq = x * x
-    return np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
+#: The name tests/test_fixed_cost_paths.py checks the row lengths by (now ``vectors.norms``).
+_row_norms = norms
 
 
 class _Group:

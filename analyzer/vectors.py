@@ -3,6 +3,8 @@ microseconds per call on axis handling, which dominates on the few-row arrays of
 part's probabilities."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -18,6 +20,22 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
     np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
     return out
+
+
+def norms(x: np.ndarray) -> np.ndarray:
+    """The lengths of the vectors along the last axis (of length 3), summed as
+    ``np.linalg.norm(x, axis=-1)`` sums them, (x0^2 + x1^2) + x2^2: numpy's reduction over so
+    short an axis costs several times the columns' two additions
+    (tests/test_fixed_cost_paths.py checks the bits)."""
+    sq = x * x
+    return np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
+
+
+def norm(v) -> float:
+    """``float(np.linalg.norm(v))`` of one vector: the square root of numpy's own dot product
+    of v with itself, which is what that function computes, without its dispatch."""
+    v = np.asarray(v, dtype=np.float64).ravel()
+    return math.sqrt(float(v.dot(v)))
 
 
 def dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -115,3 +115,14 @@ def test_plain_obj_load_is_the_trimesh_parse(tmp_path, monkeypatch):
     fast = [load(p) for p in paths]
     monkeypatch.setattr(meshio, "_plain_obj_arrays", lambda data: None)
     assert fast == [load(p) for p in paths]
+
+
+def test_vector_lengths_are_numpys_bit_for_bit():
+    from analyzer.vectors import norm, norms
+    rng = np.random.default_rng(6)
+    for scale in (1e-300, 1e-8, 1.0, 1e8, 1e150):
+        x = rng.normal(size=(40, 3)) * scale
+        assert norms(x).tobytes() == np.linalg.norm(x, axis=1).tobytes()
+        for v in x[:10]:
+            assert np.float64(norm(v)).tobytes() == np.linalg.norm(v).tobytes()
+    assert norm((3, 4, 0)) == 5.0 and type(norm(np.ones(3))) is float
