@@ -7,15 +7,9 @@ it), so their arrays are made read-only when the record is built.
 from __future__ import annotations
 
 from dataclasses import fields
+from operator import attrgetter
 
 import numpy as np
-
-
-def readonly(a: np.ndarray) -> np.ndarray:
-    """``a`` with its write flag cleared (the same object; views of it stay writable
-    only if they were made before)."""
-    a.setflags(write=False)
-    return a
 
 
 class ReadOnlyArrays:
@@ -23,23 +17,28 @@ class ReadOnlyArrays:
     tuple, is made read-only after construction."""
 
     def __post_init__(self):
-        for name in _field_names(type(self)):
-            value = getattr(self, name)
+        for value in _field_values(type(self))(self):
             if isinstance(value, np.ndarray):
-                readonly(value)
+                value.setflags(write=False)
             elif isinstance(value, tuple):
                 for item in value:
                     if isinstance(item, np.ndarray):
-                        readonly(item)
+                        item.setflags(write=False)
 
 
-#: Each record class's field names (``dataclasses.fields`` builds its list anew per call,
-#: and a plan builds a few dozen records).
-_FIELDS: dict = {}
+#: Per record class, a getter of all its fields' values at once (``dataclasses.fields``
+#: builds its list anew per call, and a plan builds a few dozen records).
+_GETTERS: dict = {}
 
 
-def _field_names(cls) -> tuple:
-    names = _FIELDS.get(cls)
-    if names is None:
-        names = _FIELDS[cls] = tuple(f.name for f in fields(cls))
-    return names
+def _field_values(cls):
+    """The function giving a record's field values as a tuple (one attrgetter call)."""
+    getter = _GETTERS.get(cls)
+    if getter is None:
+        names = [f.name for f in fields(cls)]
+        if len(names) > 1:
+            getter = attrgetter(*names)
+        else:  # attrgetter of one name gives the value itself, not a tuple
+            getter = lambda obj: tuple(getattr(obj, n) for n in names)  # noqa: E731
+        _GETTERS[cls] = getter
+    return getter

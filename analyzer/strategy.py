@@ -83,9 +83,10 @@ class Planner:
             ids = np.flatnonzero(hier.resting)
             rank = np.full(hier.n, -1, dtype=np.int64)
             rank[ids] = np.arange(len(ids))
-            _shared = (Projector(hier, ids, rank), (1 << len(ids)) - 1, _resting_levels(hier, rank), ids, rank)
+            _shared = (Projector(hier, ids, rank), (1 << len(ids)) - 1, _resting_levels(hier, rank), ids,
+                       ids.tolist(), rank.tolist())
         self._shared = _shared
-        self.projector, self.resting, self.R, self.ids, self._rank = _shared
+        self.projector, self.resting, self.R, self.ids, self._id_list, self._rank_list = _shared
         # below[c]: resting faces recurrent at every usable level under c (what falling
         # from c can keep); unchanged levels share one int.
         self.below = [self.resting] * (self.m + 2)
@@ -110,12 +111,18 @@ class Planner:
 
     def encode(self, faces) -> int:
         """Bitset of face ids (faces that are not resting are left out: no belief holds them)."""
-        r = self._rank[np.asarray(list(faces), dtype=np.int64)] if len(faces) else np.zeros(0, np.int64)
-        return to_bits(r[r >= 0].tolist())
+        rank = self._rank_list  # a few faces: Python ints, not a numpy round trip
+        bits = 0
+        for f in faces:
+            r = rank[f]
+            if r >= 0:
+                bits |= 1 << r
+        return bits
 
     def decode(self, bits: int) -> tuple:
         """Sorted face ids of a bitset."""
-        return tuple(self.ids[list(from_bits(bits))].tolist())
+        ids = self._id_list
+        return tuple(ids[i] for i in from_bits(bits))
 
     def _below(self, top: int) -> list[int]:
         """The usable levels under ``top``."""

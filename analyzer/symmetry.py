@@ -180,7 +180,7 @@ class _Geometry:
         misfit = (np.abs(self.height[la[ia]] - self.height[a]) + np.abs(self.height[lb[ib]] - self.height[b])
                   + min(self.reach[a], self.reach[b]) * off[ia, ib])
         order = np.lexsort((lb[ib], la[ia], misfit))
-        return [(int(la[ia[k]]), int(lb[ib[k]])) for k in order]
+        return list(zip(la[ia[order]].tolist(), lb[ib[order]].tolist()))
 
     def frame_maps(self, a: int, b: int, pairs: list, proper: bool) -> np.ndarray:
         """(m, 3, 3): for each pair (a2, b2), the orthogonal map taking the normals of a, b

@@ -126,3 +126,40 @@ def test_vector_lengths_are_numpys_bit_for_bit():
         for v in x[:10]:
             assert np.float64(norm(v)).tobytes() == np.linalg.norm(v).tobytes()
     assert norm((3, 4, 0)) == 5.0 and type(norm(np.ones(3))) is float
+
+
+def test_records_of_one_or_many_fields_freeze_their_arrays():
+    from dataclasses import dataclass
+
+    from analyzer.frozen import ReadOnlyArrays
+
+    @dataclass(frozen=True, eq=False)
+    class One(ReadOnlyArrays):
+        a: np.ndarray
+
+    @dataclass(frozen=True, eq=False)
+    class Many(ReadOnlyArrays):
+        a: np.ndarray
+        b: tuple
+        c: int = 0
+
+    one, many = One(np.zeros(2)), Many(np.zeros(2), (np.ones(2), 3, np.arange(2)))
+    assert not one.a.flags.writeable and not many.a.flags.writeable
+    assert not many.b[0].flags.writeable and not many.b[2].flags.writeable
+
+
+def test_planner_bitsets_of_face_ids():
+    """``Planner.encode`` / ``decode`` on Python ints: a face that is not resting is left
+    out, and numpy ints are ids too."""
+    from pathlib import Path
+
+    from analyzer import analyze_part
+    from analyzer.strategy import Planner
+    plan = analyze_part(Path(__file__).parent / "meshes" / "angle_block.STL")
+    planner = Planner(plan.hierarchy, plan.spectrum)
+    resting = np.flatnonzero(plan.hierarchy.resting)
+    other = np.flatnonzero(~plan.hierarchy.resting)
+    assert planner.decode(planner.encode(resting)) == tuple(resting.tolist())
+    assert planner.encode(list(other) + [resting[1]]) == 1 << 1
+    assert planner.encode(()) == 0 and planner.decode(0) == ()
+    assert all(type(f) is int for f in planner.decode(planner.resting))
