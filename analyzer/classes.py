@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -33,7 +34,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
-from .digraph import reached, strong_components, unique_inverse
+from .digraph import reached, strong_components, unique_inverse, unique_keys
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -310,7 +311,7 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     # merging there, in index order: slices of the edges sorted by level and by merge level.
     by_level, level_sorted = _sorted_edges(level, m + 1)
     by_merge, merge_sorted = _sorted_edges(mu, m + 1)
-    levels = np.union1d(np.union1d(level_sorted, merge_sorted), [0])
+    levels = unique_keys(np.concatenate([level_sorted, merge_sorted, [0]]))  # np.union1d's, by one sort
     cuts = [np.searchsorted(v, levels, side=side).tolist() for v in (level_sorted, merge_sorted)
             for side in ("left", "right")]
 
@@ -403,6 +404,10 @@ MEMO_ENTRIES = 1_000_000
 BULK_START = 64
 
 
+#: Per hierarchy, ``Projector``'s edge tables (read-only lists; they go with the hierarchy).
+_EDGE_TABLES: WeakKeyDictionary = WeakKeyDictionary()
+
+
 class Projector:
     """Forward projections of one hierarchy, with memory: a search over beliefs asks for
     the same levels again and again, so F_{A_k}({f}) is remembered for every face a
@@ -420,13 +425,15 @@ class Projector:
         self._ids = None if ids is None else np.asarray(ids).tolist()
         self._rank = None if rank is None else np.asarray(rank).tolist()
         self._rank_array = None if rank is None else np.asarray(rank, dtype=np.int64)
-        level = hier.edge_levels()
-        # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
-        # which they enter (Python lists: the search below reads them one at a time).
-        idx = np.lexsort((level, hier.src))
-        self._bounds = np.searchsorted(hier.src[idx], np.arange(hier.n + 1)).tolist()
-        self._level = level[idx].tolist()
-        self._target = hier.dst[idx].tolist()
+        tables = _EDGE_TABLES.get(hier)
+        if tables is None:  # a plan's planner and its margins project in the same hierarchy
+            level = hier.edge_levels()
+            # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
+            # which they enter (Python lists: the search below reads them one at a time).
+            idx = np.lexsort((level, hier.src))
+            tables = _EDGE_TABLES[hier] = (np.searchsorted(hier.src[idx], np.arange(hier.n + 1)).tolist(),
+                                           level[idx].tolist(), hier.dst[idx].tolist())
+        self._bounds, self._level, self._target = tables
         self._memo: dict = {}
 
     def project(self, k: int, start: int) -> int:
