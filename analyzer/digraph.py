@@ -70,7 +70,8 @@ def unique_keys(keys) -> np.ndarray:
     """The sorted distinct values of an integer array: ``np.unique``'s result, by a sort.
     (numpy 2.3's ``np.unique`` dedupes integers through a hash table first, which is
     several times slower than sorting at the sizes here: 16 times at 7,000 keys.)"""
-    key = np.sort(np.asarray(keys).ravel())
+    key = np.array(keys).ravel()  # a copy, sorted in place (np.sort's wrapper copies again)
+    key.sort()
     if not len(key):
         return key
     first = np.empty(len(key), dtype=bool)
@@ -87,13 +88,14 @@ def unique_inverse(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     shift = max(len(values) - 1, 1).bit_length()
     if not len(values) or int(values.max()) >= 1 << (62 - shift):
         return np.unique(values, return_inverse=True)
-    packed = np.sort((values << shift) | np.arange(len(values)))
+    packed = (values << shift) | np.arange(len(values))
+    packed.sort()
     key = packed >> shift
     first = np.empty(len(key), dtype=bool)
     first[0] = True
     np.not_equal(key[1:], key[:-1], out=first[1:])
     inverse = np.empty(len(values), dtype=np.int64)
-    inverse[packed & ((1 << shift) - 1)] = np.cumsum(first) - 1
+    inverse[packed & ((1 << shift) - 1)] = first.cumsum() - 1
     return key[first], inverse
 
 

@@ -224,7 +224,7 @@ def _first_min(values: np.ndarray) -> int:
     """The first index whose value is the smallest up to 1e-9 relative: symmetric parts
     have ties that float rounding would otherwise break differently from run to run."""
     low = float(values.min())
-    return int(np.flatnonzero(values <= low + 1e-9 * abs(low))[0])
+    return int((values <= low + 1e-9 * abs(low)).nonzero()[0][0])
 
 
 def _nearest(events: list) -> Event:
@@ -269,7 +269,7 @@ class _Geometry:
         (every hull face has edges)."""
         src = self.trans.src
         low = np.minimum.reduceat(values, np.searchsorted(src, np.arange(self.faces.n)))
-        ties = np.flatnonzero(values <= (low + 1e-9 * np.abs(low))[src])  # as _first_min, per face
+        ties = (values <= (low + 1e-9 * np.abs(low))[src]).nonzero()[0]  # as _first_min, per face
         face = src[ties]  # sorted (transitions are sorted by face): each face's first tie starts its run
         first = np.empty(len(face), dtype=bool)
         first[:1] = True
@@ -361,7 +361,7 @@ class MarginCalculator:
         for step, (a, t) in enumerate(zip(actions, tilts)):
             reached = self.reach(a, belief)
             visited |= reached
-            idx = np.flatnonzero(reached[geo.trans.src])
+            idx = reached[geo.trans.src].nonzero()[0]
             steps.append(self._step(step, t, idx, cones, others))
             projected = self.projector.project(a, belief)
             ends[list(from_bits(projected))] = True

@@ -94,7 +94,7 @@ def angle_spectrum(angle: np.ndarray, angle_tol: float, max_tilt: float = HALF_P
     ``spread``: per transition, how far its angle can move for a centre of mass within
     the tolerance (radians); the tilts are then chosen inside the robust windows."""
     finite = np.isfinite(angle)
-    values = np.sort(angle[finite])
+    values = np.sort(angle[finite]).tolist()  # Python floats: the same differences, at a tenth of the cost
     lows, highs = [], []
     for v in values:
         if lows and v - lows[-1] <= angle_tol:

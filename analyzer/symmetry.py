@@ -205,10 +205,10 @@ class _Geometry:
     def probe_fits(self, guesses: np.ndarray) -> np.ndarray:
         """For each map (m, 3, 3), whether it sends every one of the largest faces within
         ten tolerances of some face: most wrong candidates already fail this."""
-        moved = (self.normals[self.probe] @ np.swapaxes(guesses, -1, -2)).reshape(-1, 3)
+        moved = (self.normals[self.probe] @ guesses.swapaxes(-1, -2)).reshape(-1, 3)
         dist, idx = self.nearest(moved, 1)
         cost = self.misfit(np.tile(self.probe, len(guesses)), idx[:, 0], dist[:, 0])
-        return ~np.any(cost.reshape(len(guesses), -1) > 10 * self.length, axis=1)
+        return ~(cost.reshape(len(guesses), -1) > 10 * self.length).any(axis=1)
 
     def candidates(self, a: int, b: int, pairs: list, proper: bool, skip):
         """(pair, guess) for each of ``pairs`` not ``skip``ped when its turn comes (the
@@ -231,7 +231,7 @@ class _Geometry:
         by area (Kabsch)."""
         h = self.weighted @ self.normals[perms]
         u, _, vt = np.linalg.svd(h)
-        v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
+        v, ut = vt.swapaxes(-1, -2), u.swapaxes(-1, -2)  # (the methods: numpy's wrappers cost as much)
         flip = np.ones(h.shape[:-2] + (3,))  # diag(1, 1, d)
         flip[..., 2] = np.sign(np.linalg.det(v @ ut)) * (1 if proper else -1)
         return (v * flip[..., None, :]) @ ut
@@ -257,7 +257,7 @@ class _Geometry:
     def error(self, rots: np.ndarray, perms: np.ndarray) -> np.ndarray:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
-        off = self.normals @ np.swapaxes(rots, -1, -2) - self.normals[perms]
+        off = self.normals @ rots.swapaxes(-1, -2) - self.normals[perms]
         gap = norms(off)
         return self.misfit(self.rows, perms, gap).max(axis=-1)
 
@@ -286,11 +286,12 @@ class _Geometry:
             d = moved.T[:, :, None] - self._normals_t
             sq = d * d
             dist = np.sqrt(sq[0] + sq[1] + sq[2])
+            # The distances at those faces are the row's smallest values, in order.
             if k == 1:
-                idx = np.argmin(dist, axis=1)[:, None]  # the first nearest, as a stable sort's
-            else:
-                idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
-            return dist[np.arange(len(dist))[:, None], idx], idx
+                return dist.min(axis=1)[:, None], dist.argmin(axis=1)[:, None]  # the first nearest, as a stable sort's
+            idx = dist.argsort(axis=1, kind="stable")[:, :k]
+            dist.sort(axis=1)
+            return dist[:, :k], idx
         dist, idx = self.tree.query(moved, k=k)
         return dist.reshape(len(moved), k), idx.reshape(len(moved), k)
 
@@ -308,7 +309,7 @@ class _Geometry:
         known = self._checked.get(perm.tobytes()) if proper else None
         rot = self.fit(perm, proper) if known is None else known[0]
         new = self.reassign(rot, moved, dist, idx)
-        if not np.array_equal(new, perm):
+        if not (new == perm).all():  # (both (n,))
             if np.bincount(new, minlength=self.n).max() != 1:
                 return None
             perm = new
@@ -325,7 +326,7 @@ class _Geometry:
         dist, idx = self.nearest(moved, min(4, self.n))
         every = rows is self.rows
         cost = self.misfit(None if every else rows[:, None], idx, dist)
-        return idx[self.rows if every else np.arange(len(rows)), np.argmin(cost, axis=1)], dist, idx
+        return idx[self.rows if every else np.arange(len(rows)), cost.argmin(axis=1)], dist, idx
 
     def reassign(self, rot: np.ndarray, moved: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """``verify``'s assignment under the map ``rot``: per face i, of the k faces whose
@@ -348,7 +349,7 @@ class _Geometry:
         images = self.normals[idx]
         gap = norms(now[:, None, :] - images)
         cost = self.misfit(None, idx, gap)
-        pick = np.argmin(cost, axis=1)
+        pick = cost.argmin(axis=1)
         least = cost[self.rows, pick]
         runner_up = np.where(np.arange(k) == pick[:, None], np.inf, cost).min(axis=1)
         far = np.maximum(dist[:, -1] - shift, 0.0) if k < self.n else np.full(self.n, np.inf)
@@ -406,7 +407,7 @@ class _Group:
         if not new:  # already an element: the fit moved the candidate onto an element's pair
             return True
         rots, errors = geo.checked(new, [found[k] for k in new])
-        if np.any(errors > geo.length):
+        if (errors > geo.length).any():
             return False
         self.perms, self.gens = found, gens
         self.rotations.update(zip(new, rots))

@@ -51,6 +51,7 @@ def _obj_texts() -> dict:
     v_exp = "".join(f"v {x:.6e} {y:+.3E} {z:.17g}\n" for x, y, z in pts.tolist())
     tris = [(1, 2, 3), (1, 3, 4), (2, 5, 6), (7, 8, 9), (1, 4, 2), (5, 6, 2)]
     f = "".join(f"f {a} {b} {c}\n" for a, b, c in tris)
+    rows = v.splitlines(keepends=True)
     f_unused = "".join(f"f {a} {b} {c}\n" for a, b, c in tris if 7 not in (a, b, c))  # vertices 7-9 unused
     return {
         "plain": (v + f, True),
@@ -58,8 +59,7 @@ def _obj_texts() -> dict:
         "crlf": ((v + f).replace("\n", "\r\n"), True),
         "unused": (v + f_unused, True),
         "exponents": (v_exp + f, True),
-        "interleaved": ("".join(v.splitlines(keepends=True)[:4]) + "f 1 2 3\n" + "".join(v.splitlines(keepends=True)[4:])
-                        + f, True),
+        "interleaved": ("".join(rows[:4]) + "f 1 2 3\n" + "".join(rows[4:]) + f, True),
         "spaces": (v.replace("v ", "v  ") + f.replace("f ", "f  ").replace("\n", "  \n"), True),
         "no trailing newline": ((v + f).rstrip("\n"), True),
         "indented": (v + f.replace("f ", " f "), False),
