@@ -115,7 +115,7 @@ class ClassHierarchy(ReadOnlyArrays):
         np.add.at(cover, self.node_lo[nodes], 1)
         np.add.at(cover, self.node_hi[nodes], -1)
         out = np.empty(self.n, dtype=bool)
-        out[self.perm] = np.cumsum(cover[:-1]) > 0
+        out[self.perm] = cover[:-1].cumsum() > 0
         return out
 
     def class_entries(self) -> int:
@@ -166,7 +166,7 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
     rep_u = src.copy()
     rep_v = np.asarray(dst, dtype=np.int64).copy()
     level = np.asarray(level, dtype=np.int64)
-    active = np.flatnonzero(lo < hi)
+    active = (lo < hi).nonzero()[0]
     while active.size:
         l = lo[active]
         mid = (l + hi[active]) // 2
@@ -198,8 +198,8 @@ def class_hierarchy(n: int, trans: Transitions, spectrum: Spectrum) -> ClassHier
     """Recurrent classes of G_0..G_m, from the merge tree of their components."""
     m = spectrum.m
     level = np.asarray(spectrum.level_of, dtype=np.int64)
-    order = np.argsort(level, kind="stable")
-    counts = np.searchsorted(level[order], np.arange(m + 1), side="right")
+    order = level.argsort(kind="stable")
+    counts = level[order].searchsorted(np.arange(m + 1), side="right")
     edge_cut = np.concatenate([[0], counts])
     mu = merge_levels(n, trans.src, trans.dst, level, m)
     parent, spans = _sweep(n, m, trans.src, trans.dst, level, mu)
@@ -211,7 +211,7 @@ def class_hierarchy(n: int, trans: Transitions, spectrum: Spectrum) -> ClassHier
     np.add.at(cover, lo[at0], 1)
     np.add.at(cover, hi[at0], -1)
     resting = np.empty(n, dtype=bool)
-    resting[perm] = np.cumsum(cover[:-1]) > 0
+    resting[perm] = cover[:-1].cumsum() > 0
     return ClassHierarchy(
         n=n, m=m, resting=resting, perm=perm, node_lo=lo, node_hi=hi, node_first=first,
         parent=np.asarray(parent, dtype=np.int64), span_node=node, span_lo=k0, span_hi=k1,
@@ -312,7 +312,7 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     by_level, level_sorted = _sorted_edges(level, m + 1)
     by_merge, merge_sorted = _sorted_edges(mu, m + 1)
     levels = unique_keys(np.concatenate([level_sorted, merge_sorted, [0]]))  # np.union1d's, by one sort
-    cuts = [np.searchsorted(v, levels, side=side).tolist() for v in (level_sorted, merge_sorted)
+    cuts = [v.searchsorted(levels, side=side).tolist() for v in (level_sorted, merge_sorted)
             for side in ("left", "right")]
 
     for k, a0, a1, m0, m1 in zip(levels.tolist(), *cuts):
@@ -431,7 +431,7 @@ class Projector:
             # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
             # which they enter (Python lists: the search below reads them one at a time).
             idx = np.lexsort((level, hier.src))
-            tables = _EDGE_TABLES[hier] = (np.searchsorted(hier.src[idx], np.arange(hier.n + 1)).tolist(),
+            tables = _EDGE_TABLES[hier] = (hier.src[idx].searchsorted(np.arange(hier.n + 1)).tolist(),
                                            level[idx].tolist(), hier.dst[idx].tolist())
         self._bounds, self._level, self._target = tables
         self._memo: dict = {}
@@ -464,7 +464,7 @@ class Projector:
         an edge to each) reaches.  Remembers nothing."""
         n = self.hier.n
         src, dst = self.hier.edges(k)
-        found = np.flatnonzero(reached(n, src, dst, faces) & self.hier.recurrent_at(k))
+        found = (reached(n, src, dst, faces) & self.hier.recurrent_at(k)).nonzero()[0]
         if self._rank_array is None:
             return to_bits(found)
         bits = self._rank_array[found]

@@ -144,7 +144,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 
     verts = hull.points * size + centre
     # np.take gathers rows several times faster than indexing (the same copies).
-    a, b, c = np.take(verts, tri.T, axis=0)
+    a, b, c = verts.take(tri.T, axis=0)
     cross = _cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
     tri_area = 0.5 * norms(cross)
@@ -165,7 +165,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 
     # Shared edges: triangle t's edge opposite vertex k (row t, column k of the flattened
     # tables) borders triangle nbr[t, k] and runs from tri[t, k + 1] to tri[t, k + 2].
-    gi, gj = np.repeat(group, 3), group[nbr.ravel()]
+    gi, gj = group.repeat(3), group[nbr.ravel()]
     boundary = gi < gj
     e_a = tri[:, [1, 2, 0]].ravel()[boundary]
     e_b = tri[:, [2, 0, 1]].ravel()[boundary]
@@ -206,7 +206,7 @@ def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     """Label triangles so that two share a label iff they are connected through
     neighbours on the same plane."""
     n = len(plane_id)
-    src = np.repeat(np.arange(n), 3)
+    src = np.arange(n).repeat(3)
     dst = nbr.ravel()
     same = plane_id[src] == plane_id[dst]
     # Neighbourhood is mutual (t's neighbour u has t among its own), so the edges come in
@@ -231,7 +231,7 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     direction = _cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
     order = np.lexsort((t, inv))
-    starts = np.searchsorted(inv[order], np.arange(len(keys)))
+    starts = inv[order].searchsorted(np.arange(len(keys)))
     stops = np.append(starts[1:], len(order)) - 1
     ends = np.stack([pts[order[starts]], pts[order[stops]]], axis=1)
     return keys, ends
@@ -242,7 +242,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     vertices sorted by their angle about the vertices' mean, in the basis (u, v) of the
     face plane with u = n x (x or y axis) and v = n x u, the angle in (-pi, pi]."""
     n_verts = len(verts)
-    key = unique_keys(np.repeat(group, 3) * n_verts + tri.ravel())
+    key = unique_keys(group.repeat(3) * n_verts + tri.ravel())
     face, vid = key // n_verts, key % n_verts
     pts = verts[vid]
     u, v = _plane_basis(normals)
@@ -252,14 +252,14 @@ def _polygons(tri, group, verts, normals, n_groups):
     ang = np.arctan2(np.einsum("ij,ij->i", rel, v[face]), np.einsum("ij,ij->i", rel, u[face]))
     order = np.lexsort((ang, face))
     ordered = pts[order]
-    ends = np.cumsum(counts).tolist()
+    ends = counts.cumsum().tolist()
     polys = [ordered[a:b] for a, b in zip([0] + ends[:-1], ends)]
     # All faces at once rounds the angles differently in the last bits; that only
     # matters for a corner on the cut at angle pi (common on axis-aligned CAD faces),
     # where it would move the polygon's first corner.  Those faces take the per-face
     # arithmetic, so corners come out exactly as from a one-face-at-a-time loop.
     near_cut = unique_keys(face[np.abs(ang) > np.pi - 1e-6])
-    starts = np.concatenate([[0], np.cumsum(counts)])
+    starts = np.concatenate([[0], counts.cumsum()])
     for g in near_cut.tolist():
         polys[g] = _polygon(pts[starts[g]:starts[g + 1]], normals[g])
     return polys

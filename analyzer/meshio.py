@@ -433,7 +433,7 @@ def _merge_exact(vertices: np.ndarray):
         return vertices, np.zeros(0, dtype=np.int64)
     with np.errstate(over="ignore"):  # beyond float32's range: not float32 data
         v32 = vertices.astype(np.float32)
-    if np.array_equal(v32, vertices):
+    if (v32 == vertices).all():
         bits = np.ascontiguousarray(v32).view(np.uint32)
         keys = [bits[:, 2], (bits[:, 0].astype(np.uint64) << np.uint64(32)) | bits[:, 1]]
     else:
@@ -441,8 +441,8 @@ def _merge_exact(vertices: np.ndarray):
         keys = [bits[:, 2], bits[:, 1], bits[:, 0]]
     order, first = _lexsort_groups(keys)
     inverse = np.empty(len(vertices), dtype=np.int64)
-    inverse[order] = np.cumsum(first) - 1
-    return np.take(vertices, order[first], axis=0), inverse  # rows: take is faster than indexing
+    inverse[order] = first.cumsum() - 1
+    return vertices.take(order[first], axis=0), inverse  # rows: take is faster than indexing
 
 
 def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
@@ -482,9 +482,9 @@ def _lexsort_groups(keys):
     """Stable lexicographic order of rows given as integer key columns (least
     significant first, as np.lexsort) and, along it, whether each row starts a group
     of equal rows."""
-    order = np.argsort(keys[0], kind="stable")
+    order = keys[0].argsort(kind="stable")  # (numpy's methods: their wrappers cost as much here)
     for key in keys[1:]:  # stable sorts, least significant first: lexicographic
-        order = order[np.argsort(key[order], kind="stable")]
+        order = order[key[order].argsort(kind="stable")]
     first = np.zeros(len(order), dtype=bool)
     first[:1] = True
     for key in keys:
@@ -514,7 +514,7 @@ _INSIDE_OUT = "every triangle was wound inwards; read them reversed"
 
 def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
     p = vertices - vertices.mean(axis=0)
-    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    a, b, c = p.take(faces.T, axis=0)  # rows: take is faster than indexing
     return float(np.einsum("ij,ij->", a, cross(b, c))) / 6.0
 
 
@@ -538,9 +538,9 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     owner = np.tile(np.arange(n), 3)
     nv = np.int64(len(vertices))
     undirected = directed.min(axis=1) * nv + directed.max(axis=1)
-    order = np.argsort(undirected)
+    order = undirected.argsort()
     key = undirected[order]
-    closed = len(key) % 2 == 0 and np.array_equal(key[0::2], key[1::2]) and np.all(key[2::2] != key[1:-1:2])
+    closed = len(key) % 2 == 0 and (key[0::2] == key[1::2]).all() and (key[2::2] != key[1:-1:2]).all()
     if not closed:  # some edge does not join exactly two triangles
         start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
         pair = start[np.diff(np.append(start, len(key))) == 2]  # edges of exactly two

@@ -80,7 +80,7 @@ class Planner:
         self.levels = tuple(range(1, self.m + 1)) if levels is None else tuple(sorted(set(levels)))
         self.feasible = frozenset(self.levels if feasible is None else feasible)
         if _shared is None:
-            ids = np.flatnonzero(hier.resting)
+            ids = hier.resting.nonzero()[0]
             rank = np.full(hier.n, -1, dtype=np.int64)
             rank[ids] = np.arange(len(ids))
             _shared = (Projector(hier, ids, rank), (1 << len(ids)) - 1, _resting_levels(hier, rank), ids,
@@ -359,18 +359,19 @@ def _resting_levels(hier: ClassHierarchy, rank: np.ndarray) -> list:
     Unchanged levels share one int."""
     # The resting faces' positions in the tree's leaf order: a span's resting members are
     # one run of them, gathered for all spans at once (only resting faces are touched).
-    position = np.flatnonzero(hier.resting[hier.perm])
+    position = hier.resting[hier.perm].nonzero()[0]  # (numpy's methods, not their wrappers)
     lo, hi = hier.node_lo[hier.span_node], hier.node_hi[hier.span_node]
-    first, stop = np.searchsorted(position, lo), np.searchsorted(position, hi)
+    first, stop = position.searchsorted(lo), position.searchsorted(hi)
     sizes = stop - first
-    span_of = np.repeat(np.arange(len(sizes)), sizes)
-    offset = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    span_of = np.arange(len(sizes)).repeat(sizes)
+    offset = np.arange(int(sizes.sum())) - (sizes.cumsum() - sizes).repeat(sizes)
     r = rank[hier.perm[position[first[span_of] + offset]]]
 
     def by_level(levels):
-        order = np.argsort(levels, kind="stable")
-        lv, rr = levels[order].tolist(), r[order].tolist()
-        cuts = [0] + (np.flatnonzero(np.diff(levels[order])) + 1).tolist() + [len(lv)]
+        order = levels.argsort(kind="stable")
+        ordered = levels[order]
+        lv, rr = ordered.tolist(), r[order].tolist()
+        cuts = [0] + ((ordered[1:] != ordered[:-1]).nonzero()[0] + 1).tolist() + [len(lv)]
         return {lv[a]: to_bits(rr[a:b]) for a, b in zip(cuts[:-1], cuts[1:]) if b > a}
 
     on, off = by_level(hier.span_lo[span_of]), by_level(hier.span_hi[span_of])
