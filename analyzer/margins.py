@@ -251,8 +251,8 @@ class _Geometry:
         s = g.s_seg if model == "physical" else g.s_line
         self.r = norms(self.com - q)
         away = self.foot - q
-        norm = norms(away)
-        self.s_hat = np.where((norm > 1e-300)[:, None], away / np.maximum(norm, 1e-300)[:, None], g.inward)
+        length = norms(away)
+        self.s_hat = np.where((length > 1e-300)[:, None], away / np.maximum(length, 1e-300)[:, None], g.inward)
         self.flat = np.isneginf(trans.angle)
         # phi: the angle, or the one a transition leaving flat would have (same formula).
         self.phi = np.where(self.flat, np.arctan2(np.where(s <= self.tol, 0.0, s), g.height[src]), trans.angle)
