@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -33,7 +34,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .angles import Transitions
 from .cover import from_bits, to_bits
-from .digraph import reached, strong_components, unique_inverse
+from .digraph import reached, strong_components, unique_inverse, unique_keys
 from .frozen import ReadOnlyArrays
 from .spectrum import Spectrum
 
@@ -114,7 +115,7 @@ class ClassHierarchy(ReadOnlyArrays):
         np.add.at(cover, self.node_lo[nodes], 1)
         np.add.at(cover, self.node_hi[nodes], -1)
         out = np.empty(self.n, dtype=bool)
-        out[self.perm] = np.cumsum(cover[:-1]) > 0
+        out[self.perm] = cover[:-1].cumsum() > 0
         return out
 
     def class_entries(self) -> int:
@@ -165,7 +166,7 @@ def merge_levels(n: int, src: np.ndarray, dst: np.ndarray, level: np.ndarray, m:
     rep_u = src.copy()
     rep_v = np.asarray(dst, dtype=np.int64).copy()
     level = np.asarray(level, dtype=np.int64)
-    active = np.flatnonzero(lo < hi)
+    active = (lo < hi).nonzero()[0]
     while active.size:
         l = lo[active]
         mid = (l + hi[active]) // 2
@@ -197,8 +198,8 @@ def class_hierarchy(n: int, trans: Transitions, spectrum: Spectrum) -> ClassHier
     """Recurrent classes of G_0..G_m, from the merge tree of their components."""
     m = spectrum.m
     level = np.asarray(spectrum.level_of, dtype=np.int64)
-    order = np.argsort(level, kind="stable")
-    counts = np.searchsorted(level[order], np.arange(m + 1), side="right")
+    order = level.argsort(kind="stable")
+    counts = level[order].searchsorted(np.arange(m + 1), side="right")
     edge_cut = np.concatenate([[0], counts])
     mu = merge_levels(n, trans.src, trans.dst, level, m)
     parent, spans = _sweep(n, m, trans.src, trans.dst, level, mu)
@@ -210,7 +211,7 @@ def class_hierarchy(n: int, trans: Transitions, spectrum: Spectrum) -> ClassHier
     np.add.at(cover, lo[at0], 1)
     np.add.at(cover, hi[at0], -1)
     resting = np.empty(n, dtype=bool)
-    resting[perm] = np.cumsum(cover[:-1]) > 0
+    resting[perm] = cover[:-1].cumsum() > 0
     return ClassHierarchy(
         n=n, m=m, resting=resting, perm=perm, node_lo=lo, node_hi=hi, node_first=first,
         parent=np.asarray(parent, dtype=np.int64), span_node=node, span_lo=k0, span_hi=k1,
@@ -310,8 +311,8 @@ def _sweep(n, m, src, dst, level, mu) -> tuple[list, dict]:
     # merging there, in index order: slices of the edges sorted by level and by merge level.
     by_level, level_sorted = _sorted_edges(level, m + 1)
     by_merge, merge_sorted = _sorted_edges(mu, m + 1)
-    levels = np.union1d(np.union1d(level_sorted, merge_sorted), [0])
-    cuts = [np.searchsorted(v, levels, side=side).tolist() for v in (level_sorted, merge_sorted)
+    levels = unique_keys(np.concatenate([level_sorted, merge_sorted, [0]]))  # np.union1d's, by one sort
+    cuts = [v.searchsorted(levels, side=side).tolist() for v in (level_sorted, merge_sorted)
             for side in ("left", "right")]
 
     for k, a0, a1, m0, m1 in zip(levels.tolist(), *cuts):
@@ -403,6 +404,10 @@ MEMO_ENTRIES = 1_000_000
 BULK_START = 64
 
 
+#: Per hierarchy, ``Projector``'s edge tables (read-only lists; they go with the hierarchy).
+_EDGE_TABLES: WeakKeyDictionary = WeakKeyDictionary()
+
+
 class Projector:
     """Forward projections of one hierarchy, with memory: a search over beliefs asks for
     the same levels again and again, so F_{A_k}({f}) is remembered for every face a
@@ -420,13 +425,15 @@ class Projector:
         self._ids = None if ids is None else np.asarray(ids).tolist()
         self._rank = None if rank is None else np.asarray(rank).tolist()
         self._rank_array = None if rank is None else np.asarray(rank, dtype=np.int64)
-        level = hier.edge_levels()
-        # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
-        # which they enter (Python lists: the search below reads them one at a time).
-        idx = np.lexsort((level, hier.src))
-        self._bounds = np.searchsorted(hier.src[idx], np.arange(hier.n + 1)).tolist()
-        self._level = level[idx].tolist()
-        self._target = hier.dst[idx].tolist()
+        tables = _EDGE_TABLES.get(hier)
+        if tables is None:  # a plan's planner and its margins project in the same hierarchy
+            level = hier.edge_levels()
+            # The edges out of face u are bounds[u]:bounds[u+1], sorted by the action index at
+            # which they enter (Python lists: the search below reads them one at a time).
+            idx = np.lexsort((level, hier.src))
+            tables = _EDGE_TABLES[hier] = (hier.src[idx].searchsorted(np.arange(hier.n + 1)).tolist(),
+                                           level[idx].tolist(), hier.dst[idx].tolist())
+        self._bounds, self._level, self._target = tables
         self._memo: dict = {}
 
     def project(self, k: int, start: int) -> int:
@@ -457,7 +464,7 @@ class Projector:
         an edge to each) reaches.  Remembers nothing."""
         n = self.hier.n
         src, dst = self.hier.edges(k)
-        found = np.flatnonzero(reached(n, src, dst, faces) & self.hier.recurrent_at(k))
+        found = (reached(n, src, dst, faces) & self.hier.recurrent_at(k)).nonzero()[0]
         if self._rank_array is None:
             return to_bits(found)
         bits = self._rank_array[found]

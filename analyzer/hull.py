@@ -22,7 +22,7 @@ from .digraph import strong_components, unique_inverse, unique_keys
 from .errors import GeometryError
 from .frozen import ReadOnlyArrays
 from .vectors import cross as _cross
-from .vectors import unique_rows
+from .vectors import norm, norms, unique_rows
 
 #: Largest coordinate magnitude (mesh units) the planner accepts: the centre of mass
 #: integrates fourth powers of the coordinates, which overflow float64 beyond about 1e76.
@@ -112,7 +112,7 @@ def qhull(vertices: np.ndarray, coplanar_tol_deg: float = 0.01, merge_tol: float
         raise GeometryError(f"coordinates up to {biggest:.3g} are out of the supported range "
                             f"(magnitudes up to {MAX_COORD:.0e} mesh units)")
     lo, hi = bounds(pts)
-    size = float(np.linalg.norm(hi - lo))
+    size = norm(hi - lo)
     if not size > 0:
         raise GeometryError("all vertices coincide")
     centre = (lo + hi) / 2.0
@@ -144,16 +144,16 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 
     verts = hull.points * size + centre
     # np.take gathers rows several times faster than indexing (the same copies).
-    a, b, c = np.take(verts, tri.T, axis=0)
+    a, b, c = verts.take(tri.T, axis=0)
     cross = _cross(b - a, c - a)
     cross *= np.sign(np.einsum("ij,ij->i", cross, eq[:, :3]))[:, None]  # outward, as qhull's plane
-    tri_area = 0.5 * np.linalg.norm(cross, axis=1)
+    tri_area = 0.5 * norms(cross)
     # A face's normal is its vector area's direction, and its plane the one through its
     # outermost corner: functions of the face's boundary alone.  (Qhull's merged planes
     # depend on the order it merged facets in, so a symmetric part's faces came out up to
     # 2e-5 rad apart; see tests/test_symmetry.py.)
     vector_area = _face_sums(group, cross, n_groups)
-    normals = vector_area / np.linalg.norm(vector_area, axis=1)[:, None]
+    normals = vector_area / norms(vector_area)[:, None]
     top = np.full(n_groups, -np.inf)
     own = normals[group]
     np.maximum.at(top, group, np.max(np.stack([np.einsum("ij,ij->i", own, p) for p in (a, b, c)]), axis=0))
@@ -165,7 +165,7 @@ def merge_facets(hull: ConvexHull, centre: np.ndarray, size: float) -> Faces:
 
     # Shared edges: triangle t's edge opposite vertex k (row t, column k of the flattened
     # tables) borders triangle nbr[t, k] and runs from tri[t, k + 1] to tri[t, k + 2].
-    gi, gj = np.repeat(group, 3), group[nbr.ravel()]
+    gi, gj = group.repeat(3), group[nbr.ravel()]
     boundary = gi < gj
     e_a = tri[:, [1, 2, 0]].ravel()[boundary]
     e_b = tri[:, [2, 0, 1]].ravel()[boundary]
@@ -206,7 +206,7 @@ def _connected_groups(plane_id: np.ndarray, nbr: np.ndarray) -> np.ndarray:
     """Label triangles so that two share a label iff they are connected through
     neighbours on the same plane."""
     n = len(plane_id)
-    src = np.repeat(np.arange(n), 3)
+    src = np.arange(n).repeat(3)
     dst = nbr.ravel()
     same = plane_id[src] == plane_id[dst]
     # Neighbourhood is mutual (t's neighbour u has t among its own), so the edges come in
@@ -231,7 +231,7 @@ def _edge_segments(pair: np.ndarray, pa: np.ndarray, pb: np.ndarray, normals: np
     direction = _cross(normals[keys[:, 0]], normals[keys[:, 1]])
     t = np.einsum("ij,ij->i", pts, direction[inv])
     order = np.lexsort((t, inv))
-    starts = np.searchsorted(inv[order], np.arange(len(keys)))
+    starts = inv[order].searchsorted(np.arange(len(keys)))
     stops = np.append(starts[1:], len(order)) - 1
     ends = np.stack([pts[order[starts]], pts[order[stops]]], axis=1)
     return keys, ends
@@ -242,7 +242,7 @@ def _polygons(tri, group, verts, normals, n_groups):
     vertices sorted by their angle about the vertices' mean, in the basis (u, v) of the
     face plane with u = n x (x or y axis) and v = n x u, the angle in (-pi, pi]."""
     n_verts = len(verts)
-    key = unique_keys(np.repeat(group, 3) * n_verts + tri.ravel())
+    key = unique_keys(group.repeat(3) * n_verts + tri.ravel())
     face, vid = key // n_verts, key % n_verts
     pts = verts[vid]
     u, v = _plane_basis(normals)
@@ -252,14 +252,14 @@ def _polygons(tri, group, verts, normals, n_groups):
     ang = np.arctan2(np.einsum("ij,ij->i", rel, v[face]), np.einsum("ij,ij->i", rel, u[face]))
     order = np.lexsort((ang, face))
     ordered = pts[order]
-    ends = np.cumsum(counts).tolist()
+    ends = counts.cumsum().tolist()
     polys = [ordered[a:b] for a, b in zip([0] + ends[:-1], ends)]
     # All faces at once rounds the angles differently in the last bits; that only
     # matters for a corner on the cut at angle pi (common on axis-aligned CAD faces),
     # where it would move the polygon's first corner.  Those faces take the per-face
     # arithmetic, so corners come out exactly as from a one-face-at-a-time loop.
     near_cut = unique_keys(face[np.abs(ang) > np.pi - 1e-6])
-    starts = np.concatenate([[0], np.cumsum(counts)])
+    starts = np.concatenate([[0], counts.cumsum()])
     for g in near_cut.tolist():
         polys[g] = _polygon(pts[starts[g]:starts[g + 1]], normals[g])
     return polys
@@ -269,7 +269,7 @@ def _polygon(pts, n):
     """One face's corners (given in vertex-id order) counter-clockwise, the per-face
     arithmetic."""
     u = _cross(n, (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0))
-    u /= np.linalg.norm(u)
+    u /= norm(u)
     v = _cross(n, u)
     c = pts.mean(axis=0)
     ang = np.arctan2((pts - c) @ v, (pts - c) @ u)
@@ -279,7 +279,7 @@ def _polygon(pts, n):
 def _plane_basis(normals):
     axis = np.where((np.abs(normals[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     u = _cross(normals, axis)
-    u /= np.linalg.norm(u, axis=1)[:, None]
+    u /= norms(u)[:, None]
     return u, _cross(normals, u)
 
 

@@ -48,7 +48,7 @@ from .cover import SetCover, from_bits, to_bits
 from .digraph import reached
 from .hull import Faces
 from .spectrum import Spectrum
-from .vectors import unique_rows
+from .vectors import norm, norms, unique_rows
 
 #: The COM tolerance when the catalog does not set one: 1 % of the part's size (its
 #: diameter), about what density variation, inserts and CAD-versus-made differences give.
@@ -95,10 +95,10 @@ def part_size(faces: Faces) -> float:
     Unlike the bounding-box diagonal it does not change when the part is turned, so a
     relative margin or tolerance does not either."""
     pts, _ = unique_rows(np.concatenate(faces.polygons))
-    a = pts[np.argmax(np.linalg.norm(pts - pts[0], axis=1))]
-    b = pts[np.argmax(np.linalg.norm(pts - a, axis=1))]
-    lower = float(np.linalg.norm(a - b))
-    rad = np.linalg.norm(pts - (a + b) / 2, axis=1)
+    a = pts[np.argmax(norms(pts - pts[0]))]
+    b = pts[np.argmax(norms(pts - a))]
+    lower = norm(a - b)
+    rad = norms(pts - (a + b) / 2)
     # |x - y| <= |x - centre| + |y - centre|: only points this far out can end a longer chord.
     cand = pts[rad >= lower - rad.max()]
     best = lower
@@ -216,15 +216,15 @@ class PlanMargins:
 
 def _unit(v) -> tuple:
     v = np.asarray(v, dtype=float)
-    norm = float(np.linalg.norm(v))
-    return tuple((v / norm).tolist()) if norm > 0 else (0.0, 0.0, 0.0)
+    length = norm(v)
+    return tuple((v / length).tolist()) if length > 0 else (0.0, 0.0, 0.0)
 
 
 def _first_min(values: np.ndarray) -> int:
     """The first index whose value is the smallest up to 1e-9 relative: symmetric parts
     have ties that float rounding would otherwise break differently from run to run."""
     low = float(values.min())
-    return int(np.flatnonzero(values <= low + 1e-9 * abs(low))[0])
+    return int((values <= low + 1e-9 * abs(low)).nonzero()[0][0])
 
 
 def _nearest(events: list) -> Event:
@@ -249,10 +249,10 @@ class _Geometry:
         line_foot = self.foot - g.s_line[:, None] * g.inward
         q = g.nearest if model == "physical" else line_foot
         s = g.s_seg if model == "physical" else g.s_line
-        self.r = np.linalg.norm(self.com - q, axis=1)
+        self.r = norms(self.com - q)
         away = self.foot - q
-        norm = np.linalg.norm(away, axis=1)
-        self.s_hat = np.where((norm > 1e-300)[:, None], away / np.maximum(norm, 1e-300)[:, None], g.inward)
+        length = norms(away)
+        self.s_hat = np.where((length > 1e-300)[:, None], away / np.maximum(length, 1e-300)[:, None], g.inward)
         self.flat = np.isneginf(trans.angle)
         # phi: the angle, or the one a transition leaving flat would have (same formula).
         self.phi = np.where(self.flat, np.arctan2(np.where(s <= self.tol, 0.0, s), g.height[src]), trans.angle)
@@ -269,7 +269,7 @@ class _Geometry:
         (every hull face has edges)."""
         src = self.trans.src
         low = np.minimum.reduceat(values, np.searchsorted(src, np.arange(self.faces.n)))
-        ties = np.flatnonzero(values <= (low + 1e-9 * np.abs(low))[src])  # as _first_min, per face
+        ties = (values <= (low + 1e-9 * np.abs(low))[src]).nonzero()[0]  # as _first_min, per face
         face = src[ties]  # sorted (transitions are sorted by face): each face's first tie starts its run
         first = np.empty(len(face), dtype=bool)
         first[:1] = True
@@ -361,7 +361,7 @@ class MarginCalculator:
         for step, (a, t) in enumerate(zip(actions, tilts)):
             reached = self.reach(a, belief)
             visited |= reached
-            idx = np.flatnonzero(reached[geo.trans.src])
+            idx = reached[geo.trans.src].nonzero()[0]
             steps.append(self._step(step, t, idx, cones, others))
             projected = self.projector.project(a, belief)
             ends[list(from_bits(projected))] = True

@@ -44,7 +44,7 @@ from .bodies import body_labels, check_bodies
 from .digraph import components
 from .errors import GeometryError, MeshError
 from .hull import MAX_COORD, bounds
-from .vectors import cross
+from .vectors import cross, norm
 
 #: Refuse meshes with more triangles than this unless the caller raises the limit.
 MAX_TRIANGLES = 5_000_000
@@ -243,7 +243,10 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
     elif ext == "glb":
         _check_glb(path, size)
     elif ext == "obj":
-        arrays = _obj_arrays(_check_obj(path))
+        data = _read_all(path)
+        arrays = _plain_obj_arrays(data)
+        if arrays is None:
+            arrays = _obj_arrays(_check_obj(path, data))
         if arrays is not None:
             return _index_checked(path, *arrays)
     try:
@@ -287,9 +290,8 @@ def _check_zip(path: Path, limit: int) -> None:
 _OBJ_ZERO = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t])0(?=[/ \t\r\n]|$)")
 
 
-def _check_obj(path: Path) -> bytes:
-    """The file's bytes, unless a face names vertex 0."""
-    data = _read_all(path)
+def _check_obj(path: Path, data: bytes) -> bytes:
+    """The file's bytes ``data``, unless a face names vertex 0."""
     match = _OBJ_ZERO.search(data)
     if match:
         line = data[:match.start()].count(b"\n") + 1
@@ -316,6 +318,45 @@ def _obj_arrays(data: bytes):
     if "vertices" not in mesh or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
         return None
     return mesh["vertices"], faces
+
+
+def _plain_obj_arrays(data: bytes):
+    """``_obj_arrays(data)`` of a plain OBJ file, by a thin path: ASCII lines that are blank,
+    comments, ``v x y z`` or ``f i j k`` with vertex indices from 1 (no slashes, tabs,
+    continuations, objects, groups, materials or other records).  trimesh's parser spends
+    most of its time on what such a file lacks; this reads the same numbers with the same
+    numpy calls, and keeps, as trimesh does, only the vertices some triangle uses, in file
+    order.  None for any other file (``_obj_arrays`` reads those, and names a bad index)."""
+    if not data.isascii() or any(c in data for c in (b"/", b"\\", b"\t")):
+        return None
+    text = data.decode("ascii").strip().replace("\r\n", "\n")
+    if "\r" in text:
+        return None
+    v_rows, f_rows = [], []  # what follows "v " and "f ", line by line
+    for line in text.split("\n"):
+        head = line[:2]
+        if head == "v ":
+            v_rows.append(line[2:])
+        elif head == "f ":
+            f_rows.append(line[2:])
+        elif line and line[0] != "#" and not line.isspace():
+            return None
+    # trimesh takes the vertices' width from the first row, the faces' from every row.
+    if not v_rows or not f_rows or len(v_rows[0].split()) != 3 or any(len(row.split()) != 3 for row in f_rows):
+        return None
+    try:  # trimesh's calls on the same text (what numpy cannot read is left to trimesh's route)
+        v = np.fromstring(" ".join(v_rows).replace("+e", "e").replace("-e", "e"), sep=" ", dtype=np.float64)
+        f = np.fromstring(" ".join(row.strip() for row in f_rows), sep=" ", dtype=np.int64)
+    except ValueError:
+        return None
+    if len(v) != 3 * len(v_rows) or len(f) != 3 * len(f_rows) or f.min() < 1 or f.max() > len(v_rows):
+        return None
+    faces = f.reshape(-1, 3) - 1
+    used = np.zeros(len(v_rows), dtype=bool)
+    used[faces] = True
+    index = np.zeros(len(v_rows), dtype=np.int64)
+    index[used] = np.arange(int(used.sum()))
+    return v.reshape(-1, 3)[used], index[faces]
 
 
 def _check_glb(path: Path, size: int) -> None:
@@ -392,7 +433,7 @@ def _merge_exact(vertices: np.ndarray):
         return vertices, np.zeros(0, dtype=np.int64)
     with np.errstate(over="ignore"):  # beyond float32's range: not float32 data
         v32 = vertices.astype(np.float32)
-    if np.array_equal(v32, vertices):
+    if (v32 == vertices).all():
         bits = np.ascontiguousarray(v32).view(np.uint32)
         keys = [bits[:, 2], (bits[:, 0].astype(np.uint64) << np.uint64(32)) | bits[:, 1]]
     else:
@@ -400,8 +441,8 @@ def _merge_exact(vertices: np.ndarray):
         keys = [bits[:, 2], bits[:, 1], bits[:, 0]]
     order, first = _lexsort_groups(keys)
     inverse = np.empty(len(vertices), dtype=np.int64)
-    inverse[order] = np.cumsum(first) - 1
-    return np.take(vertices, order[first], axis=0), inverse  # rows: take is faster than indexing
+    inverse[order] = first.cumsum() - 1
+    return vertices.take(order[first], axis=0), inverse  # rows: take is faster than indexing
 
 
 def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
@@ -417,7 +458,7 @@ def _snap(vertices: np.ndarray, tol: float) -> np.ndarray:
     if not len(vertices):
         return vertices
     columns = np.sort(np.ascontiguousarray(vertices.T), axis=1)  # each axis's values, ascending
-    size = float(np.linalg.norm(columns[:, -1] - columns[:, 0]))
+    size = norm(columns[:, -1] - columns[:, 0])
     gaps = np.diff(columns, axis=1)
     # An axis has values to chain when two distinct ones are no more than the tolerance apart.
     close = np.any((gaps > 0) & ~(gaps > tol * size), axis=1).tolist()
@@ -441,9 +482,9 @@ def _lexsort_groups(keys):
     """Stable lexicographic order of rows given as integer key columns (least
     significant first, as np.lexsort) and, along it, whether each row starts a group
     of equal rows."""
-    order = np.argsort(keys[0], kind="stable")
+    order = keys[0].argsort(kind="stable")  # (numpy's methods: their wrappers cost as much here)
     for key in keys[1:]:  # stable sorts, least significant first: lexicographic
-        order = order[np.argsort(key[order], kind="stable")]
+        order = order[key[order].argsort(kind="stable")]
     first = np.zeros(len(order), dtype=bool)
     first[:1] = True
     for key in keys:
@@ -458,7 +499,7 @@ def _check_solid(path: Path, vertices: np.ndarray) -> None:
         raise GeometryError(f"{path}: only {len(vertices)} distinct vertices, not a solid")
     centred = vertices - vertices.mean(axis=0)
     lo, hi = bounds(vertices)
-    size = float(np.linalg.norm(hi - lo))
+    size = norm(hi - lo)
     _, _, axes = np.linalg.svd(centred.T @ centred)
     lo, hi = bounds(centred @ axes.T)
     extents = hi - lo  # along the principal axes, widest first
@@ -473,7 +514,7 @@ _INSIDE_OUT = "every triangle was wound inwards; read them reversed"
 
 def _signed_volume(faces: np.ndarray, vertices: np.ndarray) -> float:
     p = vertices - vertices.mean(axis=0)
-    a, b, c = np.take(p, faces.T, axis=0)  # rows: take is faster than indexing
+    a, b, c = p.take(faces.T, axis=0)  # rows: take is faster than indexing
     return float(np.einsum("ij,ij->", a, cross(b, c))) / 6.0
 
 
@@ -497,9 +538,9 @@ def _orient(faces: np.ndarray, vertices: np.ndarray, whole: bool = True):
     owner = np.tile(np.arange(n), 3)
     nv = np.int64(len(vertices))
     undirected = directed.min(axis=1) * nv + directed.max(axis=1)
-    order = np.argsort(undirected)
+    order = undirected.argsort()
     key = undirected[order]
-    closed = len(key) % 2 == 0 and np.array_equal(key[0::2], key[1::2]) and np.all(key[2::2] != key[1:-1:2])
+    closed = len(key) % 2 == 0 and (key[0::2] == key[1::2]).all() and (key[2::2] != key[1:-1:2]).all()
     if not closed:  # some edge does not join exactly two triangles
         start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
         pair = start[np.diff(np.append(start, len(key))) == 2]  # edges of exactly two

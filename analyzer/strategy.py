@@ -80,12 +80,13 @@ class Planner:
         self.levels = tuple(range(1, self.m + 1)) if levels is None else tuple(sorted(set(levels)))
         self.feasible = frozenset(self.levels if feasible is None else feasible)
         if _shared is None:
-            ids = np.flatnonzero(hier.resting)
+            ids = hier.resting.nonzero()[0]
             rank = np.full(hier.n, -1, dtype=np.int64)
             rank[ids] = np.arange(len(ids))
-            _shared = (Projector(hier, ids, rank), (1 << len(ids)) - 1, _resting_levels(hier, rank), ids, rank)
+            _shared = (Projector(hier, ids, rank), (1 << len(ids)) - 1, _resting_levels(hier, rank), ids,
+                       ids.tolist(), rank.tolist())
         self._shared = _shared
-        self.projector, self.resting, self.R, self.ids, self._rank = _shared
+        self.projector, self.resting, self.R, self.ids, self._id_list, self._rank_list = _shared
         # below[c]: resting faces recurrent at every usable level under c (what falling
         # from c can keep); unchanged levels share one int.
         self.below = [self.resting] * (self.m + 2)
@@ -110,12 +111,18 @@ class Planner:
 
     def encode(self, faces) -> int:
         """Bitset of face ids (faces that are not resting are left out: no belief holds them)."""
-        r = self._rank[np.asarray(list(faces), dtype=np.int64)] if len(faces) else np.zeros(0, np.int64)
-        return to_bits(r[r >= 0].tolist())
+        rank = self._rank_list  # a few faces: Python ints, not a numpy round trip
+        bits = 0
+        for f in faces:
+            r = rank[f]
+            if r >= 0:
+                bits |= 1 << r
+        return bits
 
     def decode(self, bits: int) -> tuple:
         """Sorted face ids of a bitset."""
-        return tuple(self.ids[list(from_bits(bits))].tolist())
+        ids = self._id_list
+        return tuple(ids[i] for i in from_bits(bits))
 
     def _below(self, top: int) -> list[int]:
         """The usable levels under ``top``."""
@@ -352,18 +359,19 @@ def _resting_levels(hier: ClassHierarchy, rank: np.ndarray) -> list:
     Unchanged levels share one int."""
     # The resting faces' positions in the tree's leaf order: a span's resting members are
     # one run of them, gathered for all spans at once (only resting faces are touched).
-    position = np.flatnonzero(hier.resting[hier.perm])
+    position = hier.resting[hier.perm].nonzero()[0]  # (numpy's methods, not their wrappers)
     lo, hi = hier.node_lo[hier.span_node], hier.node_hi[hier.span_node]
-    first, stop = np.searchsorted(position, lo), np.searchsorted(position, hi)
+    first, stop = position.searchsorted(lo), position.searchsorted(hi)
     sizes = stop - first
-    span_of = np.repeat(np.arange(len(sizes)), sizes)
-    offset = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    span_of = np.arange(len(sizes)).repeat(sizes)
+    offset = np.arange(int(sizes.sum())) - (sizes.cumsum() - sizes).repeat(sizes)
     r = rank[hier.perm[position[first[span_of] + offset]]]
 
     def by_level(levels):
-        order = np.argsort(levels, kind="stable")
-        lv, rr = levels[order].tolist(), r[order].tolist()
-        cuts = [0] + (np.flatnonzero(np.diff(levels[order])) + 1).tolist() + [len(lv)]
+        order = levels.argsort(kind="stable")
+        ordered = levels[order]
+        lv, rr = ordered.tolist(), r[order].tolist()
+        cuts = [0] + ((ordered[1:] != ordered[:-1]).nonzero()[0] + 1).tolist() + [len(lv)]
         return {lv[a]: to_bits(rr[a:b]) for a, b in zip(cuts[:-1], cuts[1:]) if b > a}
 
     on, off = by_level(hier.span_lo[span_of]), by_level(hier.span_hi[span_of])

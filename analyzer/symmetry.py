@@ -34,7 +34,7 @@ from scipy.spatial import cKDTree
 
 from .frozen import ReadOnlyArrays
 from .hull import Faces
-from .vectors import cross
+from .vectors import cross, norms
 
 #: Hulls of at most this many faces find a moved normal's nearest faces in the full
 #: distance matrix (a few numpy calls) instead of a KD-tree (whose build and queries cost
@@ -126,13 +126,14 @@ class _Geometry:
         starts = np.concatenate([[0], np.cumsum([len(p) for p in faces.polygons])[:-1]])
         corners = np.vstack(faces.polygons) - com
         face_of = np.repeat(np.arange(self.n), [len(p) for p in faces.polygons])
-        self.reach = np.maximum.reduceat(np.linalg.norm(corners, axis=1), starts)
+        self.reach = np.maximum.reduceat(norms(corners), starts)
         tangent = corners - self.height[face_of, None] * self.normals[face_of]
-        self.spread = np.maximum.reduceat(np.linalg.norm(tangent, axis=1), starts)
+        self.spread = np.maximum.reduceat(norms(tangent), starts)
         # ``misfit``'s per-face factors for every face as the row i (assign's (n, k) tables)
         self._h_col, self._abs_h_col, self._spread_col = (x[:, None] for x in (self.height, np.abs(self.height),
                                                                                self.spread))
         self.tree = cKDTree(self.normals) if self.n > DENSE_FACES else None
+        self._normals_t = self.normals.T[:, None, :]  # (3, 1, n): ``nearest``'s coordinates
         self.weighted = (self.normals * self.areas[:, None]).T  # Kabsch's area-weighted normals
         self.rows = np.arange(self.n)
         self.probe = np.argsort(-self.areas, kind="stable")[:8]
@@ -161,7 +162,7 @@ class _Geometry:
                  - np.searchsorted(self._sorted_h, h - self.length, side="left"))
         ranked = decent[np.lexsort((decent, -self.areas[decent], count))]
         a = int(ranked[0])
-        sines = np.linalg.norm(cross(self.normals, self.normals[a]), axis=1)
+        sines = norms(cross(self.normals, self.normals[a]))
         wide = ranked[sines[ranked] >= 0.5]
         if len(wide):
             return a, int(wide[0])
@@ -179,7 +180,7 @@ class _Geometry:
         misfit = (np.abs(self.height[la[ia]] - self.height[a]) + np.abs(self.height[lb[ib]] - self.height[b])
                   + min(self.reach[a], self.reach[b]) * off[ia, ib])
         order = np.lexsort((lb[ib], la[ia], misfit))
-        return [(int(la[ia[k]]), int(lb[ib[k]])) for k in order]
+        return list(zip(la[ia[order]].tolist(), lb[ib[order]].tolist()))
 
     def frame_maps(self, a: int, b: int, pairs: list, proper: bool) -> np.ndarray:
         """(m, 3, 3): for each pair (a2, b2), the orthogonal map taking the normals of a, b
@@ -204,10 +205,10 @@ class _Geometry:
     def probe_fits(self, guesses: np.ndarray) -> np.ndarray:
         """For each map (m, 3, 3), whether it sends every one of the largest faces within
         ten tolerances of some face: most wrong candidates already fail this."""
-        moved = (self.normals[self.probe] @ np.swapaxes(guesses, -1, -2)).reshape(-1, 3)
+        moved = (self.normals[self.probe] @ guesses.swapaxes(-1, -2)).reshape(-1, 3)
         dist, idx = self.nearest(moved, 1)
         cost = self.misfit(np.tile(self.probe, len(guesses)), idx[:, 0], dist[:, 0])
-        return ~np.any(cost.reshape(len(guesses), -1) > 10 * self.length, axis=1)
+        return ~(cost.reshape(len(guesses), -1) > 10 * self.length).any(axis=1)
 
     def candidates(self, a: int, b: int, pairs: list, proper: bool, skip):
         """(pair, guess) for each of ``pairs`` not ``skip``ped when its turn comes (the
@@ -230,7 +231,7 @@ class _Geometry:
         by area (Kabsch)."""
         h = self.weighted @ self.normals[perms]
         u, _, vt = np.linalg.svd(h)
-        v, ut = np.swapaxes(vt, -1, -2), np.swapaxes(u, -1, -2)
+        v, ut = vt.swapaxes(-1, -2), u.swapaxes(-1, -2)  # (the methods: numpy's wrappers cost as much)
         flip = np.ones(h.shape[:-2] + (3,))  # diag(1, 1, d)
         flip[..., 2] = np.sign(np.linalg.det(v @ ut)) * (1 if proper else -1)
         return (v * flip[..., None, :]) @ ut
@@ -256,8 +257,8 @@ class _Geometry:
     def error(self, rots: np.ndarray, perms: np.ndarray) -> np.ndarray:
         """For each map and permutation (or one of each), the largest ``misfit`` of a
         moved face to its image's plane, in the mesh's units."""
-        off = self.normals @ np.swapaxes(rots, -1, -2) - self.normals[perms]
-        gap = _row_norms(off)
+        off = self.normals @ rots.swapaxes(-1, -2) - self.normals[perms]
+        gap = norms(off)
         return self.misfit(self.rows, perms, gap).max(axis=-1)
 
     def misfit(self, i, j, gap):
@@ -280,13 +281,17 @@ class _Geometry:
         """(dist, idx), each (m, k): the k faces whose normals are nearest to each of the
         m ``moved`` normals, nearest first."""
         if self.tree is None:
-            d0, d1, d2 = (moved[:, c, None] - self.normals[:, c] for c in range(3))
-            dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)  # the tree's sum, in its order
+            # The three coordinates' differences in one (3, m, n) array, squared and summed
+            # as the tree sums them, in its order.
+            d = moved.T[:, :, None] - self._normals_t
+            sq = d * d
+            dist = np.sqrt(sq[0] + sq[1] + sq[2])
+            # The distances at those faces are the row's smallest values, in order.
             if k == 1:
-                idx = np.argmin(dist, axis=1)[:, None]  # the first nearest, as a stable sort's
-            else:
-                idx = np.argsort(dist, axis=1, kind="stable")[:, :k]
-            return dist[np.arange(len(dist))[:, None], idx], idx
+                return dist.min(axis=1)[:, None], dist.argmin(axis=1)[:, None]  # the first nearest, as a stable sort's
+            idx = dist.argsort(axis=1, kind="stable")[:, :k]
+            dist.sort(axis=1)
+            return dist[:, :k], idx
         dist, idx = self.tree.query(moved, k=k)
         return dist.reshape(len(moved), k), idx.reshape(len(moved), k)
 
@@ -304,7 +309,7 @@ class _Geometry:
         known = self._checked.get(perm.tobytes()) if proper else None
         rot = self.fit(perm, proper) if known is None else known[0]
         new = self.reassign(rot, moved, dist, idx)
-        if not np.array_equal(new, perm):
+        if not (new == perm).all():  # (both (n,))
             if np.bincount(new, minlength=self.n).max() != 1:
                 return None
             perm = new
@@ -321,7 +326,7 @@ class _Geometry:
         dist, idx = self.nearest(moved, min(4, self.n))
         every = rows is self.rows
         cost = self.misfit(None if every else rows[:, None], idx, dist)
-        return idx[self.rows if every else np.arange(len(rows)), np.argmin(cost, axis=1)], dist, idx
+        return idx[self.rows if every else np.arange(len(rows)), cost.argmin(axis=1)], dist, idx
 
     def reassign(self, rot: np.ndarray, moved: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """``verify``'s assignment under the map ``rot``: per face i, of the k faces whose
@@ -340,11 +345,11 @@ class _Geometry:
         if self.tree is None:
             return self.assign(now, self.rows)[0]
         k = idx.shape[1]
-        shift = _row_norms(now - moved)
+        shift = norms(now - moved)
         images = self.normals[idx]
-        gap = _row_norms(now[:, None, :] - images)
+        gap = norms(now[:, None, :] - images)
         cost = self.misfit(None, idx, gap)
-        pick = np.argmin(cost, axis=1)
+        pick = cost.argmin(axis=1)
         least = cost[self.rows, pick]
         runner_up = np.where(np.arange(k) == pick[:, None], np.inf, cost).min(axis=1)
         far = np.maximum(dist[:, -1] - shift, 0.0) if k < self.n else np.full(self.n, np.inf)
@@ -359,13 +364,8 @@ class _Geometry:
         return new
 
 
-def _row_norms(x: np.ndarray) -> np.ndarray:
-    """The lengths of the vectors along the last axis (of length 3), summed as
-    ``np.linalg.norm`` sums them, (x0^2 + x1^2) + x2^2: numpy's reduction over so short an
-    axis costs several times the columns' two additions (tests/test_fixed_cost_paths.py
-    checks the bits)."""
-    sq = x * x
-    return np.sqrt((sq[..., 0] + sq[..., 1]) + sq[..., 2])
+#: The name tests/test_fixed_cost_paths.py checks the row lengths by (now ``vectors.norms``).
+_row_norms = norms
 
 
 class _Group:
@@ -407,7 +407,7 @@ class _Group:
         if not new:  # already an element: the fit moved the candidate onto an element's pair
             return True
         rots, errors = geo.checked(new, [found[k] for k in new])
-        if np.any(errors > geo.length):
+        if (errors > geo.length).any():
             return False
         self.perms, self.gens = found, gens
         self.rotations.update(zip(new, rots))
