@@ -243,10 +243,7 @@ def _read_other(path: Path, ext: str, size: int, limit: int):
     elif ext == "glb":
         _check_glb(path, size)
     elif ext == "obj":
-        data = _read_all(path)
-        arrays = _plain_obj_arrays(data)
-        if arrays is None:
-            arrays = _obj_arrays(_check_obj(path, data))
+        arrays = _obj_arrays(_check_obj(path))
         if arrays is not None:
             return _index_checked(path, *arrays)
     try:
@@ -290,8 +287,9 @@ def _check_zip(path: Path, limit: int) -> None:
 _OBJ_ZERO = re.compile(rb"(?m)^[ \t]*f[ \t][^\n]*?(?<=[ \t])0(?=[/ \t\r\n]|$)")
 
 
-def _check_obj(path: Path, data: bytes) -> bytes:
-    """The file's bytes ``data``, unless a face names vertex 0."""
+def _check_obj(path: Path) -> bytes:
+    """The file's bytes, unless a face names vertex 0."""
+    data = _read_all(path)
     match = _OBJ_ZERO.search(data)
     if match:
         line = data[:match.start()].count(b"\n") + 1
@@ -318,45 +316,6 @@ def _obj_arrays(data: bytes):
     if "vertices" not in mesh or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
         return None
     return mesh["vertices"], faces
-
-
-def _plain_obj_arrays(data: bytes):
-    """``_obj_arrays(data)`` of a plain OBJ file, by a thin path: ASCII lines that are blank,
-    comments, ``v x y z`` or ``f i j k`` with vertex indices from 1 (no slashes, tabs,
-    continuations, objects, groups, materials or other records).  trimesh's parser spends
-    most of its time on what such a file lacks; this reads the same numbers with the same
-    numpy calls, and keeps, as trimesh does, only the vertices some triangle uses, in file
-    order.  None for any other file (``_obj_arrays`` reads those, and names a bad index)."""
-    if not data.isascii() or any(c in data for c in (b"/", b"\\", b"\t")):
-        return None
-    text = data.decode("ascii").strip().replace("\r\n", "\n")
-    if "\r" in text:
-        return None
-    v_rows, f_rows = [], []  # what follows "v " and "f ", line by line
-    for line in text.split("\n"):
-        head = line[:2]
-        if head == "v ":
-            v_rows.append(line[2:])
-        elif head == "f ":
-            f_rows.append(line[2:])
-        elif line and line[0] != "#" and not line.isspace():
-            return None
-    # trimesh takes the vertices' width from the first row, the faces' from every row.
-    if not v_rows or not f_rows or len(v_rows[0].split()) != 3 or any(len(row.split()) != 3 for row in f_rows):
-        return None
-    try:  # trimesh's calls on the same text (what numpy cannot read is left to trimesh's route)
-        v = np.fromstring(" ".join(v_rows).replace("+e", "e").replace("-e", "e"), sep=" ", dtype=np.float64)
-        f = np.fromstring(" ".join(row.strip() for row in f_rows), sep=" ", dtype=np.int64)
-    except ValueError:
-        return None
-    if len(v) != 3 * len(v_rows) or len(f) != 3 * len(f_rows) or f.min() < 1 or f.max() > len(v_rows):
-        return None
-    faces = f.reshape(-1, 3) - 1
-    used = np.zeros(len(v_rows), dtype=bool)
-    used[faces] = True
-    index = np.zeros(len(v_rows), dtype=np.int64)
-    index[used] = np.arange(int(used.sum()))
-    return v.reshape(-1, 3)[used], index[faces]
 
 
 def _check_glb(path: Path, size: int) -> None:
