@@ -109,6 +109,16 @@ def test_first_least_and_stable_order_are_lexsorts(seed):
         assert np.array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
 
 
+def _random_digraph(rng, n: int, seed: int) -> tuple:
+    """(src, dst) of a random digraph on n faces with cycles and long chains (a path
+    through every face, half its edges dropped; larger seeds fold more edges onto the first
+    faces)."""
+    src = np.concatenate([rng.integers(0, n, 2 * n), np.arange(n - 1)])
+    dst = np.concatenate([rng.integers(0, n, 2 * n) // (1 + seed), np.arange(1, n)])
+    kept = rng.random(len(src)) < 0.5
+    return src[kept], dst[kept]
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_closure_in_scipys_order_is_the_depth_first_one(seed):
     """Random digraphs with cycles and long chains: the one pass ``_closure`` makes when
@@ -116,10 +126,7 @@ def test_closure_in_scipys_order_is_the_depth_first_one(seed):
     its depth-first search (the same components numbered at random) give the same sets."""
     rng = np.random.default_rng(seed)
     n = 30 + 150 * seed
-    src = np.concatenate([rng.integers(0, n, 2 * n), np.arange(n - 1)])
-    dst = np.concatenate([rng.integers(0, n, 2 * n) // (1 + seed), np.arange(1, n)])
-    keep = rng.random(len(src)) < 0.5
-    src, dst = src[keep], dst[keep]
+    src, dst = _random_digraph(rng, n, seed)
     n_comp, label = strong_components(n, src, dst)
     key = np.unique(label[src].astype(np.int64) * n_comp + label[dst])
     a, b = key // n_comp, key % n_comp
@@ -171,10 +178,7 @@ def test_reach_bits_of_kept_faces_are_the_full_sets_restricted(seed):
     for a few faces kept, most of them, and all."""
     rng = np.random.default_rng(seed)
     n = 20 + 300 * seed
-    src = np.concatenate([rng.integers(0, n, 2 * n), np.arange(n - 1)])
-    dst = np.concatenate([rng.integers(0, n, 2 * n) // (1 + seed), np.arange(1, n)])
-    keep = rng.random(len(src)) < 0.5
-    src, dst = src[keep], dst[keep]
+    src, dst = _random_digraph(rng, n, seed)
     full = _reach_bits(n, src, dst)
     for share in (0.05, 0.7, 1.0):
         kept = np.flatnonzero(rng.random(n) < share) if share < 1 else np.arange(n)
