@@ -38,6 +38,9 @@ its `check` in analyzer.simulate's trusted scene. The event model runs in the sa
 units (bounding-box diagonal 1, g = 1). It is "still moving" when the part has not come to
 rest within MuJoCo's 6 s hold at 1 m (18.8 time units), or after 3,000 events.
 
+``run`` also takes gravity as a function of time (``WobbleGravity``: one wobble's cosine
+ramps, as analyzer.simulate runs them); validation/event_wobbles.py runs whole wobbles.
+
 Run ``python validation/event_tips.py --help``. Results are in validation/README.md. The
 whole set takes about 25 min of CPU: MuJoCo about 10 min, this model the rest.
 """
@@ -53,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 from scipy.spatial import ConvexHull
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -101,9 +105,79 @@ class Result:
     reason: str      # "rest", "stuck" (unstable, no edge tips it), "moving" (time out), "events" (cap)
 
 
+class WobbleGravity:
+    """Gravity (world frame, |g| = 1) of one wobble in the model's time units: the tilt on a
+    cosine ramp from 0 to ``tilt`` (radians) over ``ramp`` units, held ``hold`` units, back
+    to 0 on the same ramp (analyzer.simulate.wobble.Wobble.angle), downhill along +x; flat
+    before 0 and after ``duration``."""
+
+    def __init__(self, tilt: float, ramp: float, hold: float):
+        self.tilt, self.ramp, self.hold = float(tilt), float(ramp), float(hold)
+        self.duration = 2 * self.ramp + self.hold
+
+    def angle(self, t: float) -> float:
+        if t <= 0 or t >= self.duration:
+            return 0.0
+        if t < self.ramp:
+            u = t / self.ramp
+        elif t <= self.ramp + self.hold:
+            return self.tilt
+        else:
+            u = (self.duration - t) / self.ramp
+        return self.tilt * 0.5 * (1 - math.cos(math.pi * u))
+
+    def __call__(self, t: float) -> np.ndarray:
+        a = self.angle(t)
+        return np.array([math.sin(a), 0.0, -math.cos(a)])
+
+
+def _gravity(g):
+    """g as a callable of time (a constant vector becomes a constant function) and the time
+    after which it no longer changes."""
+    if callable(g):
+        return g, float(getattr(g, "duration", 0.0))
+    g = np.asarray(g, dtype=float)
+    return (lambda t: g), 0.0
+
+
+#: Grid step (time units) on which a resting part's stability is scanned for the exit.
+WAIT_STEP = 0.005
+
+
+def _wait(points, x, gfun, t, t_end):
+    """A part at rest (stable at t) on the contact corners ``points``: the first time after
+    t at which the weight line leaves the contact polygon (slightly past it), or None if it
+    stays inside until the gravity stops changing (t_end) and after."""
+    try:
+        eq = ConvexHull(points[:, :2]).equations
+    except Exception:
+        return t
+
+    def margin(s):
+        g = gfun(s)
+        foot = (x - x[2] / g[2] * g)[:2]
+        return float(np.max(eq[:, :2] @ foot + eq[:, 2])) - 1e-12
+    if t >= t_end:
+        return None if margin(t_end + 1.0) <= 0 else t
+    grid = np.append(np.arange(t, t_end, WAIT_STEP), t_end)
+    prev = grid[0]
+    for s in grid[1:]:
+        if margin(s) > 0:
+            root = brentq(margin, prev, s, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+            # the first time past the root at which the margin is positive
+            step = 1e-12
+            while margin(root + step) <= 0 and step < s - root:
+                step *= 2
+            return min(root + step, s)
+        prev = s
+    return None
+
+
 def run(b: Body, R0, g, t_max: float = T_MAX, max_events: int = MAX_EVENTS) -> Result:
     """From rest in orientation R0 (world <- body), the lowest corner on the table z = 0,
-    under gravity g (world, |g| = 1): the face the part comes to rest on."""
+    under gravity g (world, |g| = 1; a vector, or a callable g(t) such as WobbleGravity,
+    t_max then counting from the start of the wobble): the face the part comes to rest on."""
+    gfun, t_end = _gravity(g)
     R = orthonormal(R0)
     x = -np.array([0, 0, (b.V @ R.T)[:, 2].min()])   # the COM
     omega, v = np.zeros(3), np.zeros(3)
@@ -112,25 +186,39 @@ def run(b: Body, R0, g, t_max: float = T_MAX, max_events: int = MAX_EVENTS) -> R
         if landed:
             P = x + b.V @ R.T
             contact = np.flatnonzero(P[:, 2] < TOUCH)
-            held, omega, v = impact(b, R, x, omega, v, contact, g)
+            held, omega, v = impact(b, R, x, omega, v, contact, gfun(t))
             if held is None and not (omega @ omega + v @ v > 0):   # at rest on the contact set
-                if len(contact) >= 3 and _stable(P[contact], x, g):
-                    return Result(_face_down(b, R), events, t, "rest")
-                held = _tip_from_rest(b, R, x, g, contact) if len(contact) >= 3 else contact.tolist()
+                if len(contact) >= 3 and _stable(P[contact], x, gfun(t)):
+                    t_go = _wait(P[contact], x, gfun, t, t_end)
+                    if t_go is None:
+                        return Result(_face_down(b, R), events, t, "rest")
+                    t = t_go
+                    if t >= t_max:
+                        return Result(-1, events, t, "moving")
+                held = _tip_from_rest(b, R, x, gfun(t), contact) if len(contact) >= 3 else contact.tolist()
+                if held is None and t < t_end:
+                    # Just past the exit the 2-D margin and the 3-D turning moment can
+                    # disagree in sign (the contact corners lie within 1e-9 of the table,
+                    # not on it): wait on until the moment turns the part (at most 1 unit).
+                    step = 1e-9
+                    while _tip_from_rest(b, R, x, gfun(t + step), contact) is None and step < 1.0:
+                        step *= 2
+                    t += step
+                    held = _tip_from_rest(b, R, x, gfun(t), contact)
                 if held is None:  # unstable, yet no edge of the polygon turns it (degenerate)
                     return Result(_face_down(b, R), events, t, "stuck")
         events += 1
         x = x - np.array([0, 0, (x + b.V @ R.T)[:, 2].min()])   # the lowest corner exactly on the table
         if held is None:
-            dt, R, x, v, omega, why = _fly(b, R, x, v, omega, g, t_max - t)
+            dt, R, x, v, omega, why = _fly(b, R, x, v, omega, gfun, t_max - t, t)
         else:
-            dt, R, x, v, omega, why = _pivot(b, R, x, omega, held, g, t_max - t)
+            dt, R, x, v, omega, why = _pivot(b, R, x, omega, held, gfun, t_max - t, t)
         t += dt
         if why == "time" or t >= t_max:
             return Result(-1, events, t, "moving")
         landed = why == "land"
         if why == "lift":
-            held = _lift(b, R, omega, held, g)   # the edge's loaded end, or None: flight
+            held = _lift(b, R, omega, held, gfun(t))   # the edge's loaded end, or None: flight
     return Result(-1, events, t, "events")
 
 
@@ -176,11 +264,14 @@ def _axis(b: Body, held):
     return d / np.linalg.norm(d)
 
 
-def _pivot_rhs(b: Body, held, axis, g):
-    """d/dt (R, w) for a rotation about the fixed corner held[0] (about ``axis`` if given)."""
+def _pivot_rhs(b: Body, held, axis, g, t0: float = 0.0):
+    """d/dt (R, w) for a rotation about the fixed corner held[0] (about ``axis`` if given);
+    ``g`` a vector or a callable of the time t0 + t."""
     corner = b.V[held[0]]
+    gfun = g if callable(g) else (lambda t, g=np.asarray(g): g)
 
     def f(t, y):
+        g = gfun(t0 + t)
         R, w = y[:9].reshape(3, 3), y[9:]
         r = R @ (-corner)
         inertia = R @ b.J @ R.T + (r @ r) * np.eye(3) - np.outer(r, r)
@@ -229,8 +320,9 @@ def _release(b: Body, y, held, axis, g, f):
     return out
 
 
-def _pivot(b: Body, R, x, omega, held, g, t_left):
-    """Pivot about the held corner(s) until another corner lands, one lets go, or time is up."""
+def _pivot(b: Body, R, x, omega, held, gfun, t_left, t0: float = 0.0):
+    """Pivot about the held corner(s) until another corner lands, one lets go, or time is up
+    (gravity gfun(t0 + t))."""
     held = list(held)
     axis = _axis(b, held)
     if axis is not None:
@@ -238,7 +330,7 @@ def _pivot(b: Body, R, x, omega, held, g, t_left):
         omega = e * (e @ omega)
     corner = b.V[held[0]]
     P = x + R @ corner
-    f = _pivot_rhs(b, held, axis, g)
+    f = _pivot_rhs(b, held, axis, gfun, t0)
     others = b.V[[i for i in range(len(b.V)) if i not in held]] - corner
 
     def height(t, y):  # (offset so that corners leaving the table at 0 do not count)
@@ -246,7 +338,8 @@ def _pivot(b: Body, R, x, omega, held, g, t_left):
     height.terminal, height.direction = True, -1
 
     def release(t, y):
-        return min(_release(b, y, held, axis, g, f))
+        g = gfun(t0 + t)
+        return min(_release(b, y, held, axis, g, _pivot_rhs(b, held, axis, g)))
     release.terminal, release.direction = True, -1
 
     sol = solve_ivp(f, (0, t_left), np.concatenate([R.ravel(), omega]), method="DOP853", rtol=1e-10,
@@ -267,13 +360,13 @@ def _lift(b: Body, R, omega, held, g):
     return [held[1] if first < second else held[0]]
 
 
-def _fly(b: Body, R, x, v, omega, g, t_left):
+def _fly(b: Body, R, x, v, omega, gfun, t_left, t0: float = 0.0):
     J_inv = np.linalg.inv(b.J)
 
     def f(t, y):
         Rt, w = y[6:15].reshape(3, 3), y[15:]
         Ic = Rt @ b.J @ Rt.T
-        return np.concatenate([y[3:6], g, (skew(w) @ Rt).ravel(), Rt @ J_inv @ Rt.T @ (-np.cross(w, Ic @ w))])
+        return np.concatenate([y[3:6], gfun(t0 + t), (skew(w) @ Rt).ravel(), Rt @ J_inv @ Rt.T @ (-np.cross(w, Ic @ w))])
 
     def height(t, y):
         return (y[2] + (b.V @ y[6:15].reshape(3, 3).T)[:, 2]).min() + 1e-9

@@ -22,6 +22,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -93,13 +94,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", help="only the parts whose name contains this")
     ap.add_argument("--json", metavar="PATH", help="write every replay's document here")
+    ap.add_argument("--ramp", type=float, default=SETTINGS.ramp_s,
+                    help=f"seconds of each cosine ramp up and down (default {SETTINGS.ramp_s:g}, the issue's)")
     args = ap.parse_args(argv)
+    settings = replace(SETTINGS, ramp_s=args.ramp)
     counts = [int(k) for k in args.wobbles.split(",")]
     make = engine_factory(args.engine)
     docs, notes = [], []
     head = " | ".join(f"ended as planned ({k}; the model expects)" for k in counts)
     outside_head = " | ".join(f"outside the model ({k}) | outside the kernel at the tilt ({k})" for k in counts)
-    print(f"model {args.model}, engine {args.engine}, seed {args.seed}\n")
+    print(f"model {args.model}, engine {args.engine}, seed {args.seed}, ramps {settings.ramp_s:g} s\n")
     print(f"| part | strategy (tilts) | {head} | {outside_head} | still moving | unhealthy | s |")
     print("|---|---|" + "---|" * (3 * len(counts) + 3))
     for name, mesh, com in parts():
@@ -111,9 +115,9 @@ def main(argv=None) -> int:
         if schedule is None:
             print(f"| {name} | no strategy |" + " |" * (3 * len(counts) + 3))
             continue
-        body = rigid_part(plan, mesh, SETTINGS.size)
-        table = make(body, SETTINGS)
-        results = [replay(table, schedule, name, wobbles=k, seed=args.seed, settings=SETTINGS,
+        body = rigid_part(plan, mesh, settings.size)
+        table = make(body, settings)
+        results = [replay(table, schedule, name, wobbles=k, seed=args.seed, settings=settings,
                           engine_name=args.engine) for k in counts]
         tilts = ", ".join(f"{math.degrees(s.tilt):.2f}°" for s in schedule.steps)
         # Beside each count, what the plan's own wobble kernels expect of the same starts.
