@@ -109,3 +109,25 @@ def test_part_below_its_tipping_tilt_stays(ev):
     # the tall box tips at atan(0.5 / 1.5) = 18.43 deg along a face axis
     end = ev.event_end(type("P", (), {"com": com, "gyration": J})(), faces, rigid, face, 0.0, 18.0)
     assert end.face == face and end.reason == "rest"
+
+
+def test_wobble_gravity_below_and_above_the_tipping_tilt(ev):
+    """Under one wobble's gravity (a slow ramp, so the table is quasi-static next to the
+    fall): below the tipping tilt the tall box stays; above it, it tips where the tilt first
+    passes the tipping tilt and ends where the run held just past that tilt ends."""
+    box, faces, J, b = _box(ev, [1.0, 1.0, 3.0])
+    com = np.asarray(box.center_mass)
+    face = int(np.argmin(faces.normals[:, 2]))
+    rigid = dynamics.rigid_part(faces, com, J, 1.0)
+    part = type("P", (), {"com": com, "gyration": J})()
+    held = ev.event_end(part, faces, rigid, face, 0.0, math.degrees(math.atan(0.5 / 1.5)) + 0.05)
+    assert held.face != face and held.reason == "rest"
+    basis, _ = directions(rigid, face)
+    n = faces.normals[face]
+    R0 = np.column_stack([basis[0], np.cross(-n, basis[0]), -n]).T
+    corners = np.unique(np.vstack(faces.polygons), axis=0)
+    body = ev.body(corners, com, J, faces.normals)
+    for tilt_deg, expected in ((15.0, face), (25.0, held.face)):
+        gravity = ev.WobbleGravity(math.radians(tilt_deg), 200.0, 5.0)
+        end = ev.run(body, R0, gravity, t_max=gravity.duration + 60.0)
+        assert (end.face, end.reason) == (expected, "rest")
