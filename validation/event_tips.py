@@ -106,28 +106,18 @@ class Result:
 
 
 class WobbleGravity:
-    """Gravity (world frame, |g| = 1) of one wobble in the model's time units: the tilt on a
-    cosine ramp from 0 to ``tilt`` (radians) over ``ramp`` units, held ``hold`` units, back
-    to 0 on the same ramp (analyzer.simulate.wobble.Wobble.angle), downhill along +x; flat
-    before 0 and after ``duration``."""
+    """Gravity (world frame, |g| = 1) of one wobble in the model's time units: the tilt of
+    ``analyzer.simulate.wobble.Wobble`` (a cosine ramp from 0 to ``tilt`` radians over
+    ``ramp`` units, held ``hold`` units, back to 0; flat before 0 and after ``duration``),
+    downhill along +x."""
 
     def __init__(self, tilt: float, ramp: float, hold: float):
-        self.tilt, self.ramp, self.hold = float(tilt), float(ramp), float(hold)
-        self.duration = 2 * self.ramp + self.hold
-
-    def angle(self, t: float) -> float:
-        if t <= 0 or t >= self.duration:
-            return 0.0
-        if t < self.ramp:
-            u = t / self.ramp
-        elif t <= self.ramp + self.hold:
-            return self.tilt
-        else:
-            u = (self.duration - t) / self.ramp
-        return self.tilt * 0.5 * (1 - math.cos(math.pi * u))
+        from analyzer.simulate.wobble import Wobble
+        self.wobble = Wobble(float(tilt), 0.0, float(ramp), float(hold))
+        self.duration = self.wobble.duration
 
     def __call__(self, t: float) -> np.ndarray:
-        a = self.angle(t)
+        a = self.wobble.angle(t)
         return np.array([math.sin(a), 0.0, -math.cos(a)])
 
 
