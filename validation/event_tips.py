@@ -134,19 +134,13 @@ def _gravity(g):
 WAIT_STEP = 0.005
 
 
-def _wait(points, x, gfun, t, t_end):
-    """A part at rest (stable at t) on the contact corners ``points``: the first time after
-    t at which the weight line leaves the contact polygon (slightly past it), or None if it
-    stays inside until the gravity stops changing (t_end) and after."""
-    try:
-        eq = ConvexHull(points[:, :2]).equations
-    except Exception:
-        return t
+def _wait(eq, x, gfun, t, t_end):
+    """A part at rest (stable at t) on the contact polygon ``eq`` (``_polygon``): the first
+    time after t at which the weight line leaves it (slightly past it), or None if it stays
+    inside until the gravity stops changing (t_end) and after."""
 
     def margin(s):
-        g = gfun(s)
-        foot = (x - x[2] / g[2] * g)[:2]
-        return float(np.max(eq[:, :2] @ foot + eq[:, 2])) - 1e-12
+        return _outside(eq, x, gfun(s)) - 1e-12
     if t >= t_end:
         return None if margin(t_end + 1.0) <= 0 else t
     grid = np.append(np.arange(t, t_end, WAIT_STEP), t_end)
@@ -178,8 +172,9 @@ def run(b: Body, R0, g, t_max: float = T_MAX, max_events: int = MAX_EVENTS) -> R
             contact = np.flatnonzero(P[:, 2] < TOUCH)
             held, omega, v = impact(b, R, x, omega, v, contact, gfun(t))
             if held is None and not (omega @ omega + v @ v > 0):   # at rest on the contact set
-                if len(contact) >= 3 and _stable(P[contact], x, gfun(t)):
-                    t_go = _wait(P[contact], x, gfun, t, t_end)
+                eq = _polygon(P[contact]) if len(contact) >= 3 else None
+                if eq is not None and _outside(eq, x, gfun(t)) <= 1e-12:   # stable now
+                    t_go = _wait(eq, x, gfun, t, t_end)
                     if t_go is None:
                         return Result(_face_down(b, R), events, t, "rest")
                     t = t_go
@@ -216,14 +211,20 @@ def _face_down(b: Body, R) -> int:
     return int(np.argmin((b.normals @ R.T)[:, 2]))
 
 
-def _stable(points, x, g) -> bool:
-    """Whether the weight line through the COM x meets the table inside the contact polygon."""
-    foot = (x - x[2] / g[2] * g)[:2]
+def _polygon(points):
+    """The contact polygon of ``points`` (on the table) as its edges' line equations, or None
+    where it is degenerate (collinear corners hold nothing)."""
     try:
-        eq = ConvexHull(points[:, :2]).equations
-    except Exception:  # a degenerate polygon (collinear corners) holds nothing
-        return False
-    return bool(np.all(eq[:, :2] @ foot + eq[:, 2] <= 1e-12))
+        return ConvexHull(points[:, :2]).equations
+    except Exception:
+        return None
+
+
+def _outside(eq, x, g) -> float:
+    """How far the weight line through the COM x meets the table outside the polygon
+    ``eq`` (the largest signed distance beyond its edges; <= 0 inside)."""
+    foot = (x - x[2] / g[2] * g)[:2]
+    return float(np.max(eq[:, :2] @ foot + eq[:, 2]))
 
 
 def _tip_from_rest(b: Body, R, x, g, contact):
@@ -328,8 +329,7 @@ def _pivot(b: Body, R, x, omega, held, gfun, t_left, t0: float = 0.0):
     height.terminal, height.direction = True, -1
 
     def release(t, y):
-        g = gfun(t0 + t)
-        return min(_release(b, y, held, axis, g, _pivot_rhs(b, held, axis, g)))
+        return min(_release(b, y, held, axis, gfun(t0 + t), lambda _, yy: f(t, yy)))
     release.terminal, release.direction = True, -1
 
     sol = solve_ivp(f, (0, t_left), np.concatenate([R.ravel(), omega]), method="DOP853", rtol=1e-10,
