@@ -66,6 +66,8 @@ class PlanParams:
                       plan whose COM margin is smaller is flagged (margins.py).
     advice_budget:    how many times a flagged part may be planned again to find and check
                       what would fix it (advice.py); 0: no advice.
+    units:            the unit of the mesh's coordinates ("mm", "in", ...; None: not given):
+                      turns the dynamic model's natural times into seconds (table_speed.py).
     """
 
     model: str = "physical"
@@ -78,6 +80,7 @@ class PlanParams:
     symmetry_tol: float = SYMMETRY_TOL
     com_tolerance: float | str = DEFAULT_COM_TOLERANCE
     advice_budget: int = ADVICE_BUDGET
+    units: str | None = None
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -92,6 +95,8 @@ class PlanParams:
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if self.units is not None and not isinstance(self.units, str):
+            raise ValueError(f"units must be a string such as 'mm', got {self.units!r}")
         object.__setattr__(self, "com_tolerance", parse_com_tolerance(self.com_tolerance))
 
     def as_dict(self) -> dict:

@@ -159,7 +159,6 @@ def load_catalog(root, time_limit_s: float | None = None, memory_limit_mb: float
 
     params = _params(defaults, f"{where} [defaults]")
     feeder = _feeder(feeder_t, f"{where} [feeder]")
-    units = _opt(defaults, "units", str, f"{where} [defaults]")
     limit = _limit(defaults, "time_limit_s", time_limit_s, DEFAULT_TIME_LIMIT_S, "seconds", where)
     memory = _limit(defaults, "memory_limit_mb", memory_limit_mb, DEFAULT_MEMORY_LIMIT_MB, "MiB", where)
 
@@ -170,7 +169,7 @@ def load_catalog(root, time_limit_s: float | None = None, memory_limit_mb: float
     listed = {s.file for s in specs}
     specs += [s for s in _discover(root) if s.file not in listed]
     return Catalog(root=root, manifest=manifest if manifest.is_file() else None, params=params,
-                   feeder=feeder, units=units, time_limit_s=limit, memory_limit_mb=memory, parts=_unique(specs))
+                   feeder=feeder, units=params.units, time_limit_s=limit, memory_limit_mb=memory, parts=_unique(specs))
 
 
 # -- manifest -------------------------------------------------------------------------
@@ -228,7 +227,7 @@ def _limit(defaults: dict, key: str, override: float | None, default: float, uni
 
 def _params(table: dict, where: str) -> PlanParams:
     kinds = {"model": str, "restitution": float, "coplanar_tol_deg": float, "merge_tol": float, "angle_tol_deg": float,
-             "stable_tol": float, "budget": int, "symmetry_tol": float, "advice_budget": int}
+             "stable_tol": float, "budget": int, "symmetry_tol": float, "advice_budget": int, "units": str}
     values = {k: _opt(table, k, kind, where) for k, kind in kinds.items()}
     # A length in mesh units (a number) or a percentage of the part's size ("1%").
     tol = table.get("com_tolerance")

@@ -26,6 +26,7 @@ from .feeder import Feeder
 from .margins import parse_com_tolerance
 from .poses import PoseDeclaration
 from .serialize import dumps, plan_to_dict
+from .table_speed import MIN_RAMP_T0
 from .text import plan_table
 
 
@@ -98,6 +99,9 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
                    help="how far the real centre of mass may lie from the nominal one: mesh units (0.2) or a "
                         f"percentage of the part's size (1%%); tilts are chosen for it, plans below it flagged "
                         f"(default {d.com_tolerance.replace('%', '%%')})")
+    p.add_argument("--units", metavar="UNIT",
+                   help="the unit of the mesh's coordinates (mm, cm, m, in, ...): the dynamic model then says in "
+                        "seconds how slowly the table must tilt (default: not given)")
 
 
 def add_feeder_options(p: argparse.ArgumentParser, defaults: str) -> None:
@@ -127,7 +131,7 @@ def feeder_from_args(args, base: Feeder) -> Feeder:
 def params_from_args(args) -> PlanParams:
     return PlanParams(model=args.model, restitution=args.restitution, coplanar_tol_deg=args.coplanar_tol, merge_tol=args.merge_tol,
                       angle_tol_deg=args.angle_tol, budget=args.budget, symmetry_tol=args.symmetry_tol,
-                      com_tolerance=args.com_tolerance)
+                      com_tolerance=args.com_tolerance, units=args.units)
 
 
 def cmd_plan(args) -> int:
@@ -181,11 +185,11 @@ def cmd_simulate(args) -> int:
     plan = analyze_part(mesh, com=args.com, params=params_from_args(args), target=target,
                         feeder=feeder_from_args(args, Feeder()))
     result = run.simulate_plan(plan, mesh, str(args.part), wobbles=args.wobbles, drops=args.drops, seed=args.seed,
-                               gif=args.gif)
+                               gif=args.gif, ramp_s=args.ramp)
     if result is None:
         raise AnalyzerError(f"{args.part}: the plan has no strategy to replay")
     scan = run.scan_tilts(plan, mesh, str(args.part), args.scan, wobbles=args.wobbles, drops=args.drops,
-                          seed=args.seed) if args.scan else None
+                          seed=args.seed, ramp_s=args.ramp) if args.scan else None
     if args.json:
         doc = result.to_dict()
         if scan is not None:
@@ -397,6 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=int, default=0, help="random seed of yaws, drops and wobble directions (default 0)")
     m.add_argument("--json", action="store_true", help="print the JSON result instead of text")
     m.add_argument("--gif", metavar="PATH", help="also write an animation of one start (one wobble per step)")
+    m.add_argument("--ramp", type=float, metavar="S",
+                   help="seconds of each tilt ramp of the simulated table, the part scaled to 1 m across (default: "
+                        "the simulator's 2, or for --model dynamic the speed its plans are valid for, "
+                        f"{MIN_RAMP_T0:.3g} natural times sqrt(size/g))")
     m.add_argument("--scan", type=_count("--scan"), metavar="N",
                    help="also replay each step at N tilts across its window (N replays per step): "
                         "where in the window the plan holds on the simulated table")

@@ -18,11 +18,12 @@ from __future__ import annotations
 from .feeder import Feeder
 from .margins import percent
 from .recommend import pose_target, problems
+from .table_speed import speed_problems
 
 #: Every flag code, in the order flags are listed.  Extend, never rename.
 CODES = ("analysis_failed", "no_single_face", "target_unreachable", "window_too_narrow",
          "tilt_too_steep", "too_many_wobbles", "com_estimated", "search_inexact", "no_single_pose", "fragile_com",
-         "slow_to_settle", "low_yield", "fails_in_simulation")
+         "slow_to_settle", "low_yield", "table_too_fast", "fails_in_simulation")
 
 
 def _faces(ids) -> str:
@@ -76,6 +77,10 @@ def part_flags(doc: dict) -> list:
             flags.append(("fragile_com", f"the recommended strategy (onto {onto}) {fragile}"))
         flags += [(code, f"the recommended strategy (onto {onto}): {reason}")
                   for code, reason in feeder.settle_problems(best.get("repetitions"), best.get("yield"))]
+        # A strategy with no wobble asks nothing of the table's speed.
+        if best["length"]:
+            flags += [(code, f"the recommended strategy (onto {onto}): {reason}")
+                      for code, reason in speed_problems(doc.get("table_speed"), feeder.wobble_s)]
         if not best["exact"]:
             flags.append(("search_inexact",
                           f"the strategy search ran out of its step budget: the recommended strategy onto {onto} "

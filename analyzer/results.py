@@ -24,12 +24,12 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "shortest_len", "min_window_deg", "max_tilt_deg", "best_faces", "flags", "error",
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
-                   "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected")
+                   "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s")
 #: summary.csv columns holding numbers (empty for failed parts).
 INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
                "orientable_poses", "symmetry_order", "n_advice", "repetitions")
 FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
-                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected")
+                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s")
 
 
 def json_path(part_id: str) -> str:
@@ -81,6 +81,8 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
             if m is not None and "radius_with_tilt_error" in m:  # a planar part's margin has no tilt error
                 row.update(com_margin_feeder_pct=round(100 * m["relative_with_tilt_error"], 9),
                            com_margin_limit=m["limit_with_tilt_error"]["event"])
+            if best["length"] and "table_speed" in doc:  # the dynamic model's, in seconds with known units
+                row["min_ramp_s"] = doc["table_speed"]["min_ramp_s"]
         if "advice" in doc:
             row.update(n_advice=len(doc["advice"]))
     return row

@@ -27,6 +27,7 @@ from .margins import Event, StrategyMargin
 from .probability_fields import document_fields, face_fields, face_columns, pose_drop, strategy_fields
 from .recommend import recommended
 from .strategy import Strategy
+from .table_speed import table_speed
 from .symmetry import rotation_axes
 from .vectors import unique_rows
 
@@ -234,6 +235,8 @@ def judged(plan: PartPlan) -> dict:
         doc["com_tolerance"] = {"setting": plan.params.com_tolerance, "radius": _g(plan.margins.tolerance),
                                 "relative": _g(plan.margins.tolerance / plan.margins.size),
                                 "part_size": _g(plan.margins.size)}
+    if plan.params.model == "dynamic":
+        doc["table_speed"] = table_speed(plan.faces.size, plan.params.units)
     if plan.target is not None:
         doc["target"] = target_record(plan.target, lambda s: _strategy(plan, s, plan.target.faces))
         ps = P.target_strategy

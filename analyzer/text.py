@@ -18,6 +18,7 @@ from .analyze import PartPlan
 from .margins import percent
 from .probability_fields import disagreements
 from .serialize import face_records
+from .table_speed import ramp_words
 
 
 def _deg(x: float) -> str:
@@ -192,6 +193,8 @@ def answer(doc: dict, name: str) -> list:
             cycle = "" if best["cycle_s"] is None else f", {best['cycle_s']:.4g} s per part at {fd['wobble_s']:g} s a wobble"
             out.append(f"  ends on {ends_on(best) or faces_text(best['faces'])}; {_repetitions(best['repetitions'])} "
                        f"({best['expected_wobbles']:.3g} wobbles expected){cycle}")
+        if best["length"] and "table_speed" in doc:
+            out.append("  " + ramp_words(doc["table_speed"]))
         out += ["  " + line for line in disagreement_lines(doc, best)]
         out += ["  " + line for line in margin_lines(doc, best)]
     out.append("")

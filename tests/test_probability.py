@@ -157,7 +157,8 @@ def test_flags_slow_to_settle_and_low_yield(coin):
     assert list(flags) == ["slow_to_settle", "low_yield"]
     assert f"needs {reps} wobbles" in flags["slow_to_settle"] and f"limit of {reps - 1}" in flags["slow_to_settle"]
     assert "99.99 %" in flags["low_yield"]
-    assert CODES[-3:] == ("slow_to_settle", "low_yield", "fails_in_simulation")  # appended as they came
+    # Appended as they came, except that the replay's flag stays last (it is added after the others).
+    assert CODES[-4:] == ("slow_to_settle", "low_yield", "table_too_fast", "fails_in_simulation")
     doc["feeder"]["max_repetitions"] = reps
     doc["feeder"]["min_yield"] = 0.99
     assert part_flags(doc) == []

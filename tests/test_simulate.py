@@ -204,6 +204,35 @@ def test_cli_simulate_json_and_gif(tmp_path, capsys):
         assert im.format == "GIF" and im.n_frames > 10 and max(im.size) <= 240
 
 
+def test_the_replay_runs_at_the_speed_the_plans_model_asks_for(capsys):
+    """A dynamic-model plan is replayed at the ramp its plans were validated at (20 s at
+    the simulator's 1 m: table_speed.MIN_RAMP_T0 natural times), a quasi-static one at the
+    simulator's 2 s; --ramp sets it; the result and the text say which."""
+    from analyzer import PlanParams
+    from analyzer.meshio import load_mesh
+    from analyzer.simulate.mujoco_model import SETTINGS
+    from analyzer.simulate.run import plan_settings
+    from analyzer.table_speed import MIN_RAMP_T0
+
+    mesh = load_mesh(DEMO / "misc" / "tetrahedron.stl")
+    dynamic = analyze_part(mesh, params=PlanParams(model="dynamic", advice_budget=0))
+    assert plan_settings(dynamic).ramp_s == pytest.approx(MIN_RAMP_T0 * math.sqrt(SETTINGS.size / G))
+    assert plan_settings(dynamic).ramp_s == pytest.approx(20.0)
+    assert plan_settings(analyze_part(mesh)).ramp_s == SETTINGS.ramp_s == 2.0
+    assert plan_settings(dynamic, ramp_s=3.5).ramp_s == 3.5
+    with pytest.raises(ValueError, match="positive number of seconds"):
+        plan_settings(dynamic, ramp_s=float("nan"))
+    path = str(DEMO / "misc" / "tetrahedron.stl")
+    assert main(["simulate", path, "--model", "dynamic", "--wobbles", "1", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ramp_s"] == pytest.approx(20.0) and doc["size_m"] == SETTINGS.size
+    assert doc["ramp_t0"] == pytest.approx(MIN_RAMP_T0, abs=1e-3)
+    assert main(["simulate", path, "--model", "dynamic", "--wobbles", "1", "--ramp", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "ramps of 2 s for the part scaled to 1 m across: 6.26 natural times" in out
+    assert "faster than the 62.6 the dynamic model's plans are validated at" in out
+
+
 def test_cli_simulate_without_mujoco(monkeypatch, capsys):
     """With MuJoCo missing, one line naming the extra, exit 2."""
     for name in [m for m in sys.modules if m.startswith("analyzer.simulate")]:

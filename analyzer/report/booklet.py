@@ -20,6 +20,7 @@ import pikepdf
 from PIL import Image
 
 from ..advice import advice_lines
+from ..table_speed import ramp_words
 from ..text import disagreement_lines, margin_lines
 from .canvas import Canvas
 from .draw import plain
@@ -290,6 +291,9 @@ def sheet_lines(view: PartView) -> list:
             keep = f"; best {deg(st.robust[0])}-{deg(st.robust[1])} deg, which also works for a part whose weight is a little off"
         out.append(f"Step {st.number}: set the table to {deg(abs(st.tilt))} deg{side} (any tilt "
                    f"{deg(min(abs(st.lo), abs(st.hi)))}-{deg(max(abs(st.lo), abs(st.hi)))} deg works{keep}); {how}.")
+    if view.steps and "table_speed" in doc:
+        words = ramp_words(doc["table_speed"])
+        out.append(plain(f"At every step, {words}."))
     out += ["# How many times"]
     if view.odds and view.steps:
         best = view.best

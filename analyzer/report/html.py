@@ -12,6 +12,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescap
 from .. import __version__
 from ..advice import advice_lines
 from ..margins import percent
+from ..table_speed import ramp_words
 from ..text import disagreement_lines, margin_lines
 from .model import PartView, RunView
 from .numbers import deg, seconds, share, times, wobbles
@@ -264,6 +265,7 @@ def render_part(view: PartView, images: dict, figures: dict | None = None) -> st
                                for o in doc.get("feasible_outcomes", [])],
             same_outcomes=([o["faces"] for o in doc.get("feasible_outcomes", [])] == [o["faces"] for o in doc["outcomes"]]),
             feeder_text=_feeder_text(doc),
+            table_speed=ramp_words(doc["table_speed"]) if view.steps and "table_speed" in doc else None,
             dynamic=view.dynamic, dynamic_actions=_dynamic_actions(view) if view.dynamic else [],
             poses=_poses(view),
             n_faces=view.n, n_resting=int(view.stable.sum()), m=view.m,

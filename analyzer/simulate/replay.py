@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import GeometryError
 from ..probability import kernel_at, replay_odds
+from ..table_speed import natural_ramps
 from .orientation import face_tolerances, resting_face, resting_rotation
 from .results import ReplayResult, StartResult, WobbleRecord
 from .schedule import Schedule
@@ -98,7 +99,8 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
                         actions=tuple(s.action for s in schedule.steps), tilts=tilts,
                         outcome=schedule.outcome, wobbles_per_step=wobbles, seed=seed, starts=tuple(results),
                         complete=complete, model_success_rate=expected if results else None,
-                        outside_kernel=off_kernel)
+                        outside_kernel=off_kernel, ramp_s=settings.ramp_s, size_m=settings.size,
+                        ramp_t0=natural_ramps(settings.ramp_s, settings.size))
 
 
 def _outside_kernel(plan, tilts, results) -> tuple:

@@ -61,7 +61,10 @@ class ReplayResult:
     None without probabilities).  ``outside_kernel``: ((step, from, to, count), ...) of
     the wobbles that came to rest on a face the kernel at the step's tilt gives no
     probability (stricter than ``outside``, which checks the action's transitions over its
-    whole window); None without a kernel."""
+    whole window); None without a kernel.  ``ramp_s``: seconds of each cosine ramp of the
+    simulated table, for the part scaled to ``size_m`` metres across (its bounding-box
+    diagonal); ``ramp_t0``: the same ramp in the part's natural times sqrt(size / g), the
+    measure that carries over to a part of any size (table_speed.py)."""
 
     part: str
     model: str
@@ -75,6 +78,9 @@ class ReplayResult:
     complete: bool = True
     model_success_rate: float | None = None
     outside_kernel: tuple | None = None
+    ramp_s: float | None = None
+    size_m: float | None = None
+    ramp_t0: float | None = None
 
     @property
     def n_success(self) -> int:
@@ -113,6 +119,9 @@ class ReplayResult:
             "outcome": list(self.outcome),
             "wobbles_per_step": self.wobbles_per_step,
             "seed": self.seed,
+            "ramp_s": self.ramp_s,
+            "size_m": self.size_m,
+            "ramp_t0": None if self.ramp_t0 is None else round(self.ramp_t0, 3),
             "complete": self.complete,
             "starts": len(self.starts),
             "success": self.n_success,

@@ -9,7 +9,10 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from dataclasses import replace
+
 from ..analyze import PartPlan
+from ..table_speed import replay_ramp_s
 from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
 from .replay import replay, replay_start
@@ -17,16 +20,28 @@ from .results import ReplayResult, ScanRow
 from .schedule import recommended_schedule
 
 
+def plan_settings(plan: PartPlan, settings: SimSettings = SETTINGS, ramp_s: float | None = None) -> SimSettings:
+    """The simulator settings a replay of ``plan`` uses: ``settings`` with ramps of
+    ``ramp_s`` seconds, or by default those the plan's model asks for (table_speed.py: a
+    dynamic-model plan at the speed it is valid for)."""
+    ramp = replay_ramp_s(plan.params.model, settings.size, settings.ramp_s) if ramp_s is None else ramp_s
+    if not (math.isfinite(ramp) and ramp > 0):
+        raise ValueError(f"the ramp must be a positive number of seconds, got {ramp!r}")
+    return replace(settings, ramp_s=float(ramp))
+
+
 def simulate_plan(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, *, wobbles: int = 15,
                   drops: int | None = None, seed: int = 0,
                   settings: SimSettings = SETTINGS, time_limit_s: float | None = None,
-                  gif: str | Path | None = None) -> ReplayResult | None:
+                  gif: str | Path | None = None, ramp_s: float | None = None) -> ReplayResult | None:
     """Replay ``plan``'s recommended strategy (None if it has none).  ``time_limit_s``:
     no new start begins after this many seconds (the result says it is incomplete).
-    ``gif``: also write an animation of one start with one wobble per step there."""
+    ``gif``: also write an animation of one start with one wobble per step there.
+    ``ramp_s``: seconds of each ramp (default: ``plan_settings``')."""
     schedule = recommended_schedule(plan)
     if schedule is None:
         return None
+    settings = plan_settings(plan, settings, ramp_s)
     deadline = None if time_limit_s is None else time.monotonic() + time_limit_s
     body = rigid_part(plan, mesh, settings.size)
     table = MujocoTable(body, settings)
@@ -52,7 +67,7 @@ def scan_grid(window: tuple, count: int, max_tilt: float) -> list:
 
 def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_per_step: int, *,
                wobbles: int = 15, drops: int | None = None, seed: int = 0,
-               settings: SimSettings = SETTINGS) -> tuple:
+               settings: SimSettings = SETTINGS, ramp_s: float | None = None) -> tuple:
     """Where in each step's window the plan holds on the simulated table: for every step
     of the recommended strategy, ``tilts_per_step`` replays (the same starts and seed as
     ``simulate_plan``) with that step's tilt at the middles of as many equal slices of its
@@ -63,6 +78,7 @@ def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_pe
     schedule = recommended_schedule(plan)
     if schedule is None:
         return ()
+    settings = plan_settings(plan, settings, ramp_s)
     table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
     top = math.radians(plan.feeder.max_tilt_deg)
     rows = []

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+from ..table_speed import MIN_RAMP_T0
 from .results import ReplayResult
 
 
@@ -17,6 +18,12 @@ def replay_text(r: ReplayResult, engine_version: str = "") -> str:
              f"{{{', '.join(map(str, r.outcome))}}}, model {r.model}",
              f"  {len(r.starts)} starts ({what}), {r.wobbles_per_step} wobbles per step, seed {r.seed}, "
              f"{r.engine} {engine_version}".rstrip()]
+    if r.ramp_s is not None:
+        slow = ""
+        if r.model == "dynamic" and r.ramp_t0 < MIN_RAMP_T0 * (1 - 1e-9):
+            slow = f"; faster than the {MIN_RAMP_T0:.3g} the dynamic model's plans are validated at"
+        lines.append(f"  ramps of {r.ramp_s:g} s for the part scaled to {r.size_m:g} m across: "
+                     f"{r.ramp_t0:.3g} natural times sqrt(size/g){slow}")
     if not r.complete:
         lines.append("  stopped by the time limit before every start ran")
     n = len(r.starts)
