@@ -98,3 +98,26 @@ def test_plan_says_how_slowly_to_tilt(tmp_path):
     out = subprocess.run([sys.executable, "-m", "analyzer.cli", "plan", str(path), "--model", "dynamic"],
                          capture_output=True, text=True, check=True).stdout
     assert "natural times sqrt(d/g)" in out and "not in seconds" in out
+
+
+def test_the_summary_the_operator_sheet_and_the_part_page_say_it():
+    from analyzer.catalog import PartSpec
+    from analyzer.report.booklet import sheet_lines
+    from analyzer.report.sheets import part_figures
+    from analyzer.report.html import render_part
+    from analyzer.report.model import Row, part_view
+    from analyzer.results import part_document, summary_row
+
+    spec = PartSpec(id="box", file="box.stl")
+    doc = part_document(spec, "0" * 64, {"status": "ok", "doc": _doc(_box(1000.0), "mm")})
+    need = doc["table_speed"]["min_ramp_s"]
+    row = summary_row(doc, cached=False, seconds=0.0)
+    assert row["min_ramp_s"] == need and "table_too_fast" in row["flags"]
+    view = part_view(doc, Row(part="box", status="ok", flags=tuple(row["flags"].split(";")), values=row,
+                              json="parts/box.json"))
+    said = f"tilt the table over at least {need:.3g} s and take as long back"
+    assert any(said in line for line in sheet_lines(view))
+    figures = {k: f.svg() for k, f in part_figures(view).items() if k != "thumb"}
+    assert said in render_part(view, {}, figures)
+    physical = part_document(spec, "0" * 64, {"status": "ok", "doc": _doc(_box(1000.0), "mm", model="physical")})
+    assert summary_row(physical, cached=False, seconds=0.0)["min_ramp_s"] is None
