@@ -184,11 +184,12 @@ def cmd_simulate(args) -> int:
     mesh = load_mesh(args.part)
     plan = analyze_part(mesh, com=args.com, params=params_from_args(args), target=target,
                         feeder=feeder_from_args(args, Feeder()))
-    result = run.simulate_plan(plan, mesh, str(args.part), wobbles=args.wobbles, drops=args.drops, seed=args.seed,
+    wobbles = run.plan_repetitions(plan) if args.wobbles == "plan" else args.wobbles
+    result = run.simulate_plan(plan, mesh, str(args.part), wobbles=wobbles, drops=args.drops, seed=args.seed,
                                gif=args.gif, ramp_s=args.ramp)
     if result is None:
         raise AnalyzerError(f"{args.part}: the plan has no strategy to replay")
-    scan = run.scan_tilts(plan, mesh, str(args.part), args.scan, wobbles=args.wobbles, drops=args.drops,
+    scan = run.scan_tilts(plan, mesh, str(args.part), args.scan, wobbles=wobbles, drops=args.drops,
                           seed=args.seed, ramp_s=args.ramp) if args.scan else None
     if args.json:
         doc = result.to_dict()
@@ -348,6 +349,11 @@ def _count(option: str):
     return parse
 
 
+def _wobbles(text: str):
+    """--wobbles K, or "plan": each step's repetitions from the plan."""
+    return "plan" if text == "plan" else _count("--wobbles")(text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="analyzer", description="Tilting-table orientation planner for part meshes.")
     parser.add_argument("--version", action="version", version=f"analyzer {__version__}")
@@ -395,7 +401,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--target", help="face ids '3,5' or a direction 'normal=0,0,-1' to reach")
     m.add_argument("--target-tol", type=float, default=5.0, metavar="DEG",
                    help="angle tolerance of a --target direction (default 5)")
-    m.add_argument("--wobbles", type=_count("--wobbles"), default=15, metavar="K", help="wobbles per step (default 15)")
+    m.add_argument("--wobbles", type=_wobbles, default=15, metavar="K|plan",
+                   help="wobbles per step (default 15); 'plan': each step's repetitions as the plan gives them")
     m.add_argument("--drops", type=_count("--drops"), metavar="N",
                    help="start from N random drops instead of every resting face")
     m.add_argument("--seed", type=int, default=0, help="random seed of yaws, drops and wobble directions (default 0)")

@@ -493,11 +493,12 @@ def plan_wobbling(plan) -> Wobbling:
                            sample_wobbles(part, np.flatnonzero(plan.transitions.stable)))
 
 
-def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
+def replay_odds(plan, tilts, outcome, wobbles, starts=None) -> float:
     """The plan's own odds of a replay (``analyzer simulate``): the probability that its
-    model's kernels leave a part on one of ``outcome`` after ``wobbles`` wobbles at each of
-    ``tilts`` (radians) in turn, averaged over the start faces ``starts`` (None: parts
-    arriving with the plan's start distribution, as random drops do)."""
+    model's kernels leave a part on one of ``outcome`` after ``wobbles`` wobbles (a count,
+    or one count per tilt) at each of ``tilts`` (radians) in turn, averaged over the start
+    faces ``starts`` (None: parts arriving with the plan's start distribution, as random
+    drops do)."""
     n = plan.faces.n
     if starts is None:
         if plan.probabilities is None:
@@ -505,12 +506,13 @@ def replay_odds(plan, tilts, outcome, wobbles: int, starts=None) -> float:
         p = plan.probabilities.start[None, :]
     else:
         p = np.eye(n)[list(starts)]
-    for tilt in tilts:
+    counts = [wobbles] * len(tilts) if isinstance(wobbles, int) else list(wobbles)
+    for tilt, count in zip(tilts, counts, strict=True):
         k = kernel_at(plan, tilt)
         if isinstance(k, np.ndarray):
-            p = p @ np.linalg.matrix_power(k, wobbles)
+            p = p @ np.linalg.matrix_power(k, count)
         else:  # a large part's sparse kernel: one product per wobble
             kt = k.T.tocsr()
-            for _ in range(wobbles):
+            for _ in range(count):
                 p = np.asarray(kt @ p.T).T
     return float(p[:, list(outcome)].sum(axis=1).mean())

@@ -233,6 +233,73 @@ def test_the_replay_runs_at_the_speed_the_plans_model_asks_for(capsys):
     assert "faster than the 62.6 the dynamic model's plans are validated at" in out
 
 
+class _StillTable:
+    """An engine whose part never moves: it rests where it was placed."""
+
+    def place(self, rotation, lift=0.0):
+        self.r = rotation
+
+    def rotation(self):
+        return self.r
+
+    def settle(self):
+        return _HEALTHY, True
+
+    def wobble(self, w):
+        return _HEALTHY, True
+
+
+class _Health:
+    energy_gain, resets = 0.0, 0
+
+    def ok(self, settings):
+        return True
+
+
+_HEALTHY = _Health()
+
+
+def test_each_step_its_own_wobbles():
+    """wobbles=(3, 5): the first step wobbles 3 times, the second 5, the model's odds are
+    those of 3 then 5 wobbles (the kernels' powers in turn), and the result says so."""
+    from analyzer.simulate.mujoco_model import SETTINGS
+    from analyzer.simulate.replay import replay, step_counts
+
+    plan = analyze_part(convex_mesh(random_polytope(np.random.default_rng(21), 16)))
+    schedule = recommended_schedule(plan)
+    assert len(schedule.steps) == 2
+    r = replay(_StillTable(), schedule, "B", wobbles=(3, 5), settings=SETTINGS)
+    assert r.wobbles_per_step is None and r.step_wobbles == (3, 5)
+    assert all([w.step for w in s.wobbles] == [0] * 3 + [1] * 5 for s in r.starts)
+    p = np.eye(plan.faces.n)[list(schedule.resting)]
+    for step, count in zip(schedule.steps, (3, 5)):
+        p = p @ np.linalg.matrix_power(wobble_kernel(plan, math.degrees(step.tilt)), count)
+    assert r.model_success_rate == pytest.approx(p[:, list(schedule.outcome)].sum(axis=1).mean(), abs=1e-12)
+    d = r.to_dict()
+    assert d["wobbles_per_step"] is None and d["step_wobbles"] == [3, 5] and d["wobbles"] == 8 * len(r.starts)
+    assert replay(_StillTable(), schedule, "B", wobbles=4, settings=SETTINGS).to_dict()["step_wobbles"] == [4, 4]
+    for bad in (0, (3,), (3, 0)):
+        with pytest.raises(ValueError, match="at least 1"):
+            step_counts(bad, 2)
+
+
+def test_cli_simulate_wobbles_as_the_plan_says(tmp_path, capsys):
+    """--wobbles plan: each step repeated as often as the plan's repetitions say."""
+    import trimesh
+
+    from analyzer.serialize import plan_to_dict
+
+    path = tmp_path / "brick.stl"
+    trimesh.creation.box(extents=(1, 2, 3)).export(path)
+    reps = [s["repetitions"] for s in plan_to_dict(analyze_part(str(path)))["recommended"]["steps"]]
+    assert main(["simulate", str(path), "--wobbles", "plan", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["step_wobbles"] == reps and doc["wobbles"] == doc["starts"] * sum(reps)
+    with pytest.raises(SystemExit):
+        main(["simulate", str(path), "--wobbles", "plans"])
+    assert "--wobbles must be a positive whole number" in capsys.readouterr().err
+
+
 def test_cli_simulate_without_mujoco(monkeypatch, capsys):
     """With MuJoCo missing, one line naming the extra, exit 2."""
     for name in [m for m in sys.modules if m.startswith("analyzer.simulate")]:

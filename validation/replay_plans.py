@@ -33,6 +33,7 @@ from analyzer.shapes import Coin, convex_mesh, random_polytope
 from analyzer.simulate.body import rigid_part
 from analyzer.simulate.mujoco_model import SETTINGS
 from analyzer.simulate.replay import replay
+from analyzer.simulate.run import plan_repetitions
 from analyzer.simulate.schedule import recommended_schedule
 
 DEMO = Path(__file__).resolve().parent.parent / "catalogs" / "demo"
@@ -90,7 +91,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default="physical", help="the planner's transition model (default physical)")
     ap.add_argument("--engine", choices=("mujoco", "pybullet"), default="mujoco")
-    ap.add_argument("--wobbles", default="15,40", help="wobbles per step, comma-separated (default 15,40)")
+    ap.add_argument("--wobbles", default="15,40",
+                    help="wobbles per step, comma-separated (default 15,40); 'plan': each step's repetitions")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", help="only the parts whose name contains this")
     ap.add_argument("--json", metavar="PATH", help="write every replay's document here")
@@ -98,7 +100,7 @@ def main(argv=None) -> int:
                     help=f"seconds of each cosine ramp up and down (default {SETTINGS.ramp_s:g}, the issue's)")
     args = ap.parse_args(argv)
     settings = replace(SETTINGS, ramp_s=args.ramp)
-    counts = [int(k) for k in args.wobbles.split(",")]
+    counts = [k if k == "plan" else int(k) for k in args.wobbles.split(",")]
     make = engine_factory(args.engine)
     docs, notes = [], []
     head = " | ".join(f"ended as planned ({k}; the model expects)" for k in counts)
@@ -117,8 +119,8 @@ def main(argv=None) -> int:
             continue
         body = rigid_part(plan, mesh, settings.size)
         table = make(body, settings)
-        results = [replay(table, schedule, name, wobbles=k, seed=args.seed, settings=settings,
-                          engine_name=args.engine) for k in counts]
+        results = [replay(table, schedule, name, wobbles=plan_repetitions(plan) if k == "plan" else k, seed=args.seed,
+                          settings=settings, engine_name=args.engine) for k in counts]
         tilts = ", ".join(f"{math.degrees(s.tilt):.2f}°" for s in schedule.steps)
         # Beside each count, what the plan's own wobble kernels expect of the same starts.
         ended = " | ".join(f"{r.n_success}/{len(r.starts)} ({r.model_success_rate * len(r.starts):.1f})"

@@ -36,9 +36,11 @@ class Engine(Protocol):
 
 
 def replay_start(engine: Engine, schedule: Schedule, normals, tolerances, rng: np.random.Generator,
-                 wobbles: int, settings, start: int | None) -> StartResult:
+                 wobbles, settings, start: int | None) -> StartResult:
     """One replay: placed on resting face ``start`` (random yaw), or dropped in a random
-    orientation when ``start`` is None.  ``settings``: the engine's ``SimSettings``."""
+    orientation when ``start`` is None; ``wobbles`` per step (a count, or one per step).
+    ``settings``: the engine's ``SimSettings``."""
+    counts = step_counts(wobbles, len(schedule.steps))
     if start is None:
         engine.place(Rotation.random(random_state=rng).as_matrix(), lift=settings.drop_height * settings.size)
     else:
@@ -49,7 +51,7 @@ def replay_start(engine: Engine, schedule: Schedule, normals, tolerances, rng: n
     records, step_faces, step_ok, settled_in = [], [], [], []
     for i, step in enumerate(schedule.steps):
         last_change = 0
-        for w in range(wobbles):
+        for w in range(counts[i]):
             az = float(rng.uniform(0, 2 * math.pi))
             health, at_rest = engine.wobble(Wobble(step.tilt, az, settings.ramp_s, settings.hold_s))
             after = resting_face(normals, tolerances, engine.rotation()) if at_rest else None
@@ -72,11 +74,11 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
            drops: int | None = None, seed: int = 0, engine_name: str = "mujoco",
            deadline: float | None = None) -> ReplayResult:
     """Replay ``schedule`` from every resting face (or ``drops`` random drops), ``wobbles``
-    wobbles per step.  ``deadline``: a ``time.monotonic()`` after which no new start
-    begins (the result is then marked incomplete).  ``settings``: the engine's
-    ``SimSettings`` (ramps, rest and drop settings, face tolerance)."""
-    if wobbles < 1:
-        raise ValueError(f"wobbles per step must be at least 1, got {wobbles}")
+    wobbles per step (a count, or one count per step).  ``deadline``: a
+    ``time.monotonic()`` after which no new start begins (the result is then marked
+    incomplete).  ``settings``: the engine's ``SimSettings`` (ramps, rest and drop
+    settings, face tolerance)."""
+    counts = step_counts(wobbles, len(schedule.steps))
     faces = schedule.plan.faces
     normals = faces.normals
     tolerances = face_tolerances(normals, faces.edges, settings.face_tol)
@@ -90,17 +92,27 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
         results.append(replay_start(engine, schedule, normals, tolerances, rng, wobbles, settings, start))
     tilts = tuple(s.tilt for s in schedule.steps)
     try:  # the plan's own odds of these starts (random drops: its start distribution)
-        expected = replay_odds(schedule.plan, tilts, schedule.outcome, wobbles,
+        expected = replay_odds(schedule.plan, tilts, schedule.outcome, counts,
                                None if drops is not None else [s.start for s in results])
         off_kernel = _outside_kernel(schedule.plan, tilts, results)
     except (GeometryError, ValueError):
         expected = off_kernel = None
     return ReplayResult(part=part_name, model=schedule.plan.params.model, engine=engine_name,
                         actions=tuple(s.action for s in schedule.steps), tilts=tilts,
-                        outcome=schedule.outcome, wobbles_per_step=wobbles, seed=seed, starts=tuple(results),
+                        outcome=schedule.outcome, wobbles_per_step=counts[0] if len(set(counts)) == 1 else None,
+                        step_wobbles=counts, seed=seed, starts=tuple(results),
                         complete=complete, model_success_rate=expected if results else None,
                         outside_kernel=off_kernel, ramp_s=settings.ramp_s, size_m=settings.size,
                         ramp_t0=natural_ramps(settings.ramp_s, settings.size))
+
+
+def step_counts(wobbles, steps: int) -> tuple:
+    """Wobbles per step: ``wobbles`` (a count for every step, or one count per step), each
+    at least 1."""
+    counts = (wobbles,) * steps if isinstance(wobbles, int) else tuple(int(k) for k in wobbles)
+    if len(counts) != steps or any(k < 1 for k in counts):
+        raise ValueError(f"wobbles per step must be at least 1 for each of the {steps} steps, got {wobbles}")
+    return counts
 
 
 def _outside_kernel(plan, tilts, results) -> tuple:

@@ -61,7 +61,8 @@ class ReplayResult:
     None without probabilities).  ``outside_kernel``: ((step, from, to, count), ...) of
     the wobbles that came to rest on a face the kernel at the step's tilt gives no
     probability (stricter than ``outside``, which checks the action's transitions over its
-    whole window); None without a kernel.  ``ramp_s``: seconds of each cosine ramp of the
+    whole window); None without a kernel.  ``wobbles_per_step``: every step's wobbles
+    (None when the steps' differ); ``step_wobbles``: each step's.  ``ramp_s``: seconds of each cosine ramp of the
     simulated table, for the part scaled to ``size_m`` metres across (its bounding-box
     diagonal); ``ramp_t0``: the same ramp in the part's natural times sqrt(size / g), the
     measure that carries over to a part of any size (table_speed.py)."""
@@ -72,12 +73,13 @@ class ReplayResult:
     actions: tuple
     tilts: tuple
     outcome: tuple
-    wobbles_per_step: int
+    wobbles_per_step: int | None
     seed: int
     starts: tuple
     complete: bool = True
     model_success_rate: float | None = None
     outside_kernel: tuple | None = None
+    step_wobbles: tuple = ()
     ramp_s: float | None = None
     size_m: float | None = None
     ramp_t0: float | None = None
@@ -118,6 +120,7 @@ class ReplayResult:
             "tilts_deg": [_deg(t) for t in self.tilts],
             "outcome": list(self.outcome),
             "wobbles_per_step": self.wobbles_per_step,
+            "step_wobbles": list(self.step_wobbles),
             "seed": self.seed,
             "ramp_s": self.ramp_s,
             "size_m": self.size_m,

@@ -12,6 +12,8 @@ import trimesh
 from dataclasses import replace
 
 from ..analyze import PartPlan
+from ..errors import AnalyzerError
+from ..serialize import plan_to_dict
 from ..table_speed import replay_ramp_s
 from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
@@ -28,6 +30,19 @@ def plan_settings(plan: PartPlan, settings: SimSettings = SETTINGS, ramp_s: floa
     if not (math.isfinite(ramp) and ramp > 0):
         raise ValueError(f"the ramp must be a positive number of seconds, got {ramp!r}")
     return replace(settings, ramp_s=float(ramp))
+
+
+def plan_repetitions(plan: PartPlan) -> tuple:
+    """Each step's repetitions of the plan's recommended strategy (probability.py: the
+    wobbles that settle the part with the feeder's ``settle_probability``), for a replay
+    run as the operator sheet says.  Raises AnalyzerError when the plan has none."""
+    entry = plan_to_dict(plan)["recommended"]
+    steps = (entry or {}).get("steps") or []
+    counts = tuple(s["repetitions"] for s in steps)
+    if not counts or any(k is None for k in counts):
+        raise AnalyzerError("--wobbles plan: the plan gives no repetitions for its steps (no strategy, no "
+                            "probabilities, or more wobbles than can be counted)")
+    return counts
 
 
 def simulate_plan(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, *, wobbles: int = 15,

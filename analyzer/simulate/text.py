@@ -11,12 +11,18 @@ def _face(f) -> str:
     return "none" if f is None else str(f)
 
 
+def _per_step(r: ReplayResult) -> str:
+    if r.wobbles_per_step is not None:
+        return f"{r.wobbles_per_step} wobbles per step"
+    return "wobbles per step " + ", ".join(map(str, r.step_wobbles))
+
+
 def replay_text(r: ReplayResult, engine_version: str = "") -> str:
     tilts = ", ".join(f"{math.degrees(t):.2f}°" for t in r.tilts)
     what = "random drops" if r.starts and r.starts[0].start is None else "resting faces"
     lines = [f"{r.part}: strategy {' '.join(f'A{a}' for a in r.actions)} (tilts {tilts}) onto "
              f"{{{', '.join(map(str, r.outcome))}}}, model {r.model}",
-             f"  {len(r.starts)} starts ({what}), {r.wobbles_per_step} wobbles per step, seed {r.seed}, "
+             f"  {len(r.starts)} starts ({what}), {_per_step(r)}, seed {r.seed}, "
              f"{r.engine} {engine_version}".rstrip()]
     if r.ramp_s is not None:
         slow = ""
