@@ -78,8 +78,8 @@ def speed_problems(speed: dict | None, wobble_s: float) -> list:
         return []
     return [("table_too_fast",
              f"a wobble of {wobble_s:g} s leaves at most {wobble_s / 2:g} s to tilt the table and as long to bring it "
-             f"back; the dynamic model assumes the table hardly moves while the part falls and rocks, and its plans "
-             f"held in the simulator with ramps of {speed['min_ramp_t0']:.3g} natural times sqrt(d/g), "
+             f"back; the dynamic model assumes the table hardly moves while the part falls and rocks, and it was "
+             f"checked in the simulator at ramps of {speed['min_ramp_t0']:.3g} natural times sqrt(d/g), "
              f"{speed['min_ramp_s']:.3g} s for this part: set [feeder] wobble_s to at least "
              f"{speed['min_wobble_s']:.3g} s")]
 
@@ -92,8 +92,8 @@ def ramp_words(speed: dict) -> str:
         return (f"tilt the table over at least {speed['min_ramp_t0']:.3g} natural times sqrt(d/g) and take as long "
                 f"back (d the part's bounding-box diagonal; {unknown}, so not in seconds)")
     return (f"tilt the table over at least {speed['min_ramp_s']:.3g} s and take as long back "
-            f"({speed['min_ramp_t0']:.3g} natural times sqrt(d/g) of {speed['natural_time_s']:.3g} s: the dynamic "
-            "model's plans held in the simulator at that speed)")
+            f"({speed['min_ramp_t0']:.3g} natural times sqrt(d/g) of {speed['natural_time_s']:.3g} s: the speed the "
+            "dynamic model was checked at in the simulator)")
 
 
 def _g(x: float | None) -> float | None:
