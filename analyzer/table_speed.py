@@ -7,9 +7,10 @@ tilting can be carried on, over corners, to faces the model does not allow
 (validation/README.md: polytope C's escapes at 2 s ramps).  Motion under gravity depends on
 the part's size only through its natural time T0 = sqrt(d / g), d the hull's bounding-box
 diagonal, so the condition is a cosine ramp (up, and as long back) of at least
-``MIN_RAMP_T0`` natural times.  That number is measured, not derived: it is the shortest
-ramp at which every part of the replay table stayed within the model (validation/README.md,
-"The table's speed"), at the simulator's 1 m diagonal.
+``MIN_RAMP_T0`` natural times.  That number is measured, not derived: of the ramps
+measured at the simulator's 1 m diagonal, the shortest at which the random polytopes of the
+replay table all stayed within the model (validation/README.md, "The table's speed"; the
+L-bracket stays within it at no speed: its falls fly).
 
 Pure: lengths in the mesh's units, ``units`` naming them; seconds.
 """
@@ -17,14 +18,14 @@ from __future__ import annotations
 
 import math
 
-#: Standard gravity (m/s^2).
+#: Standard gravity (m/s^2; also the simulator's).
 G = 9.81
 #: The validated ramp: cosine ramps of this many seconds at the simulator's bounding-box
 #: diagonal of VALIDATED_SIZE_M metres (analyzer.simulate's SimSettings.size).
 VALIDATED_RAMP_S = 20.0
 VALIDATED_SIZE_M = 1.0
-#: The shortest ramp, in natural times sqrt(d / g), for which the dynamic model's plans
-#: are known to hold: 20 s at 1 m is 62.6 of them.
+#: The shortest ramp, in natural times sqrt(d / g), at which the simulator was found to
+#: follow the dynamic model: 20 s at 1 m is 62.6 of them.
 MIN_RAMP_T0 = VALIDATED_RAMP_S / math.sqrt(VALIDATED_SIZE_M / G)
 
 #: Length units (lower case, as a catalog may spell them) in metres.

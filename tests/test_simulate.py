@@ -278,9 +278,10 @@ def test_each_step_its_own_wobbles():
     d = r.to_dict()
     assert d["wobbles_per_step"] is None and d["step_wobbles"] == [3, 5] and d["wobbles"] == 8 * len(r.starts)
     assert replay(_StillTable(), schedule, "B", wobbles=4, settings=SETTINGS).to_dict()["step_wobbles"] == [4, 4]
-    for bad in (0, (3,), (3, 0)):
+    for bad, steps in ((0, 2), ((3,), 2), ((3, 0), 2), (0, 0)):
         with pytest.raises(ValueError, match="at least 1"):
-            step_counts(bad, 2)
+            step_counts(bad, steps)
+    assert step_counts(7, 0) == () and step_counts((2, 9), 2) == (2, 9)
 
 
 def test_cli_simulate_wobbles_as_the_plan_says(tmp_path, capsys):

@@ -99,7 +99,8 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
         expected = off_kernel = None
     return ReplayResult(part=part_name, model=schedule.plan.params.model, engine=engine_name,
                         actions=tuple(s.action for s in schedule.steps), tilts=tilts,
-                        outcome=schedule.outcome, wobbles_per_step=counts[0] if len(set(counts)) == 1 else None,
+                        outcome=schedule.outcome,
+                        wobbles_per_step=wobbles if isinstance(wobbles, int) else counts[0] if len(set(counts)) == 1 else None,
                         step_wobbles=counts, seed=seed, starts=tuple(results),
                         complete=complete, model_success_rate=expected if results else None,
                         outside_kernel=off_kernel, ramp_s=settings.ramp_s, size_m=settings.size,
@@ -109,8 +110,9 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
 def step_counts(wobbles, steps: int) -> tuple:
     """Wobbles per step: ``wobbles`` (a count for every step, or one count per step), each
     at least 1."""
-    counts = (wobbles,) * steps if isinstance(wobbles, int) else tuple(int(k) for k in wobbles)
-    if len(counts) != steps or any(k < 1 for k in counts):
+    each = (wobbles,) if isinstance(wobbles, int) else tuple(int(k) for k in wobbles)
+    counts = each * steps if isinstance(wobbles, int) else each
+    if len(counts) != steps or any(k < 1 for k in each):
         raise ValueError(f"wobbles per step must be at least 1 for each of the {steps} steps, got {wobbles}")
     return counts
 

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import trimesh
-
-from dataclasses import replace
 
 from ..analyze import PartPlan
 from ..errors import AnalyzerError

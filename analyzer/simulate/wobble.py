@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-G = 9.81  # m/s^2
+from ..table_speed import G  # m/s^2
 
 
 @dataclass(frozen=True)
