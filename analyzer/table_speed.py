@@ -10,7 +10,7 @@ diagonal, so the condition is a cosine ramp (up, and as long back) of at least
 ``MIN_RAMP_T0`` natural times.  That number is measured, not derived: of the ramps
 measured at the simulator's 1 m diagonal, the shortest at which the random polytopes of the
 replay table all stayed within the model (validation/README.md, "The table's speed"; the
-L-bracket stays within it at no speed: its falls fly).
+L-bracket stays within it at no speed, for another cause).
 
 Pure: lengths in the mesh's units, ``units`` naming them; seconds.
 """
