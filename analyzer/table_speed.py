@@ -1,5 +1,5 @@
-"""How slowly the table must tilt for the dynamic model's plans to hold (docs/theory.md,
-"The table's speed").
+"""How slowly the table must tilt for the dynamic model to apply (docs/theory.md, "The
+table's speed").
 
 The dynamic model holds the table still while a part falls and rocks to rest: it is right
 when the tilt hardly changes meanwhile.  A part that is still rocking while the table keeps
