@@ -121,3 +121,23 @@ def test_the_summary_the_operator_sheet_and_the_part_page_say_it():
     assert said in render_part(view, {}, figures)
     physical = part_document(spec, "0" * 64, {"status": "ok", "doc": _doc(_box(1000.0), "mm", model="physical")})
     assert summary_row(physical, cached=False, seconds=0.0)["min_ramp_s"] is None
+
+
+def test_a_catalog_run_gives_the_ramp_in_its_summary_and_index(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from analyzer.cli import main
+
+    cat, out = tmp_path / "cat", tmp_path / "out"
+    cat.mkdir()
+    _box(1000.0).export(cat / "box.stl")
+    (cat / "catalog.toml").write_text('[defaults]\nmodel = "dynamic"\nunits = "mm"\n[feeder]\nwobble_s = 60.0\n')
+    assert main(["run", str(cat), "--out", str(out), "--jobs", "1", "--pdf", "none"]) == 0
+    doc = json.loads((out / "parts" / "box.json").read_text(encoding="utf-8"))
+    need = doc["table_speed"]["min_ramp_s"]
+    assert doc["params"]["units"] == "mm" and "table_too_fast" not in {f["code"] for f in doc["flags"]}
+    assert pd.read_csv(out / "summary.csv")["min_ramp_s"].tolist() == [need]
+    index = (out / "index.html").read_text(encoding="utf-8")
+    assert ">ramp s</th>" in index and f">{need:.3g}<" in index

@@ -44,11 +44,13 @@ NUMERIC = (
      lambda x: f"{x:,.0f}" if x >= 10 else f"{x:.3g}"),
     ("com_margin_feeder_pct", "COM margin %", "how far the centre of mass may be off, with the feeder's tilt error, "
      "before the recommended strategy stops working (% of the part's size)", lambda x: f"{x:.3g}"),
+    ("min_ramp_s", "ramp s", "dynamic model: the shortest tilt ramp (seconds, up and as long back) at which the "
+     "simulator follows the model; needs the catalog's units", lambda x: f"{x:.3g}"),
     ("sim_success", "simulated", "share of simulated replays that ended as planned", lambda x: f"{100 * x:.0f}%"),
     ("seconds", "seconds", "analysis time", lambda x: f"{x:.2f}"),
 )
 #: Number columns shown only with "more columns" (the index fits a 1400 px screen without them).
-EXTRA = ("n_stable", "n_orientable", "orientable_poses", "seconds")
+EXTRA = ("n_stable", "n_orientable", "orientable_poses", "min_ramp_s", "seconds")
 #: Columns that mean nothing for a strategy of no wobble (the part needs none).
 NEEDS_A_WOBBLE = ("min_window_deg", "max_tilt_deg")
 #: The distribution after a step lists this many faces (the rest summed).
