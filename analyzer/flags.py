@@ -105,6 +105,11 @@ def simulation_flag(doc: dict) -> dict | None:
     failed = [s["start"] for s in sim["per_start"] if not s["success"]]
     outside = f"; {sim['wobbles_outside_model']} of its {sim['wobbles']} wobbles left the model's transitions" \
         if sim["wobbles_outside_model"] else ""
+    # A part rolling like a wheel (a coin on its rim) never stops in the simulator: its
+    # contacts have no rolling resistance (validation/README.md, "The table's speed").
+    if sim.get("wobbles_not_at_rest"):
+        outside += (f"; {sim['wobbles_not_at_rest']} wobbles left it still moving after the wait, as a part rolling "
+                    "like a wheel does in the simulator, whose contacts have no rolling resistance")
     return {"code": "fails_in_simulation",
             "reason": f"replayed in {sim['engine']} ({sim['wobbles_per_step']} wobbles a step), the recommended "
                       f"strategy ended as planned from {sim['success']} of {sim['starts']} starts "

@@ -69,6 +69,10 @@ def test_a_plan_that_fails_in_the_simulator_is_flagged_with_the_starts_it_failed
     doc["feeder"]["min_yield"] = 0.7
     assert simulation_flag(doc) is None  # 75 % is enough for this feeder
     assert simulation_flag({"feeder": {"min_yield": 0.99}, "simulation": None}) is None
+    rolling = _simulated(success=1)
+    rolling["simulation"]["wobbles_not_at_rest"] = 12
+    assert "12 wobbles left it still moving after the wait" in simulation_flag(rolling)["reason"]
+    assert "still moving" not in flag["reason"]
 
 
 def test_plain_run_has_no_simulation_and_unchanged_cache_keys(tmp_path):
