@@ -12,7 +12,7 @@ import trimesh
 
 from ..analyze import PartPlan
 from ..errors import AnalyzerError
-from ..serialize import plan_to_dict
+from ..serialize import judged
 from ..table_speed import replay_ramp_s
 from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
@@ -35,7 +35,7 @@ def plan_repetitions(plan: PartPlan) -> tuple:
     """Each step's repetitions of the plan's recommended strategy (probability.py: the
     wobbles that settle the part with the feeder's ``settle_probability``), for a replay
     run as the operator sheet says.  Raises AnalyzerError when the plan has none."""
-    entry = plan_to_dict(plan)["recommended"]
+    entry = judged(plan)["recommended"]  # (the document's, without its faces and advice)
     steps = (entry or {}).get("steps") or []
     counts = tuple(s["repetitions"] for s in steps)
     if not counts or any(k is None for k in counts):

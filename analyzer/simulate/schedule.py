@@ -17,7 +17,7 @@ import numpy as np
 
 from ..analyze import PartPlan
 from ..classes import forward_projection
-from ..serialize import plan_to_dict
+from ..serialize import judged
 from ..beliefs import BeliefPlanner
 from ..strategy import Planner
 
@@ -101,7 +101,7 @@ class Schedule:
 def recommended_schedule(plan: PartPlan) -> Schedule | None:
     """The schedule of the plan's recommended strategy (for the plan's feeder), or None
     if it has none."""
-    entry = plan_to_dict(plan)["recommended"]
+    entry = judged(plan)["recommended"]  # (the document's, without its faces and advice)
     if entry is None:
         return None
     return Schedule(plan, entry["strategy"], entry["faces"])
