@@ -326,8 +326,8 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     # -- how often and how long (probability.py): each used action's tilt, chosen inside the
     # robust window to settle the part fastest (before the margins, which are those of these
     # tilts), then the drop distribution and every strategy's odds, the margins' robust
-    # alternatives too.  The dynamic model's kernel follows its falls; its tilts are its
-    # spectrum's, chosen against momentum.
+    # alternatives too.  The dynamic model's kernel follows its falls; its ties go to its
+    # spectrum's tilts, chosen against momentum.
     wobbling = None
     try:
         # Planned again with the same centre of mass (another feeder): the same drop
@@ -340,8 +340,7 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
             wobbling = plan_wobbling(again).for_feeder(feeder)
         else:
             wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
-        if graphs is None:
-            spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
+        spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
     except GeometryError as exc:
         wobbling = None
         warnings.append(f"no drop or wobble probabilities: {exc}")

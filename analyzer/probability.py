@@ -170,10 +170,13 @@ class Wobbling:
             self.made[tilt] = (m, p, chain)
         return p
 
-    def tilts(self, spectrum: Spectrum, hierarchy: ClassHierarchy, strategies) -> Spectrum:
+    def tilts(self, spectrum: Spectrum, hierarchy, strategies) -> Spectrum:
         """The spectrum with the tilt of every action the ``strategies`` use chosen by
         ``spectrum.choose_tilt`` inside the interval the tilt rule works in
-        (``tilt_lo``/``tilt_hi``: the robust window, or the window)."""
+        (``tilt_lo``/``tilt_hi``: the robust window, or the window), ties going to the
+        spectrum's own tilt (the middle; the dynamic model's largest hazard margin), which
+        also stands where the tilt accuracy leaves a single candidate.  ``hierarchy``: the
+        ``ClassHierarchy``, or the dynamic model's ``WobbleGraphs``."""
         feeder, stable, q = self.feeder, self.stable, self.feeder.settle_probability
         used = sorted({k for s in strategies for k in s.actions})
         accuracy = math.radians(feeder.tilt_accuracy_deg)
@@ -182,8 +185,8 @@ class Wobbling:
         # Every candidate tilt of every used action in one pass of the chains.
         self._make({c for k in used for c in candidates[k]})
         for k in used:
-            if len(candidates[k]) == 1:  # (choose_tilt's choice among one: no cost to weigh)
-                self.chosen[k] = candidates[k][0]
+            if len(candidates[k]) == 1:  # (no room for a choice: no cost to weigh)
+                self.chosen[k] = float(spectrum.tilt[k])
                 continue
             moving = stable & ~(hierarchy.recurrent_at(k) & hierarchy.resting)
 
@@ -206,7 +209,7 @@ class Wobbling:
                 if tied and counts[tilt] == least:
                     return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
                 return counts[tilt] + (0.0,)  # (not the least: the later parts cannot decide)
-            self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost)
+            self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost, prefer=float(spectrum.tilt[k]))
         return with_tilts(spectrum, self.chosen)
 
     def probabilities(self, spectrum: Spectrum, hierarchy: ClassHierarchy, strategies, initial) -> PartProbabilities:
@@ -247,11 +250,12 @@ class Wobbling:
 class DynamicWobbling(Wobbling):
     """The dynamic model's wobbles (docs/theory.md, "The dynamic model's kernel"): the
     kernel at a tilt is ``sweep.wobble_kernels``' (every downhill direction's wobble, falls
-    and impacts included), the drop distribution the quasi-static one, the tilts the
-    dynamic spectrum's (the largest margin against its windows' ends and hazards: not
-    chosen here).  A part that rolls away stops on a resting face it rolled over, each
-    equally likely, or, having rolled over none, lands as if dropped afresh (the drop
-    distribution): the planner's graphs let it end on any resting face."""
+    and impacts included), the drop distribution the quasi-static one, the tilts chosen as
+    the quasi-static ones are (``tilts``), ties going to the dynamic spectrum's (the
+    largest margin against its windows' ends and hazards).  A part that rolls away stops
+    on a resting face it rolled over, each equally likely, or, having rolled over none,
+    lands as if dropped afresh (the drop distribution): the planner's graphs let it end on
+    any resting face."""
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):

@@ -17,8 +17,9 @@ are known (``probability.py``), ``choose_tilt`` moves a step's tilt inside that 
 keeping the feeder's tilt accuracy away from both its ends, to the tilt that settles the
 part in the fewest wobbles.  The dynamic model's windows have *hazards* inside, tilts
 where what one wobble can do changes without changing the action (docs/theory.md): its
-tilt keeps the largest margin against them too (``margin_tilts``).  This module is the
-only place that chooses tilts.  Radians throughout; callers convert at the interface.
+spectrum's tilt keeps the largest margin against them too (``margin_tilts``), and
+``choose_tilt`` goes to it where the probabilities tie.  This module is the only place
+that chooses tilts.  Radians throughout; callers convert at the interface.
 """
 from __future__ import annotations
 
@@ -171,12 +172,13 @@ def _linspace(first: float, last: float, count: int) -> list:
     return values
 
 
-def choose_tilt(lo: float, hi: float, max_tilt: float, accuracy: float, cost, count: int = TILT_CANDIDATES) -> float:
+def choose_tilt(lo: float, hi: float, max_tilt: float, accuracy: float, cost, count: int = TILT_CANDIDATES,
+                prefer: float | None = None) -> float:
     """The tilt a step of window (lo, hi) is performed at: among ``tilt_candidates``, the
     one of least ``cost(tilt)`` (any sortable value, e.g. (wobbles to settle, expected
-    wobbles)); ties go to the tilt nearest the middle of the reachable window, then the
-    lower one.  Radians."""
-    middle = (lo + float(_reachable_top(lo, hi, max_tilt))) / 2
+    wobbles)); ties go to the tilt nearest ``prefer`` (default the middle of the reachable
+    window; the dynamic model's ``margin_tilts``), then the lower one.  Radians."""
+    middle = (lo + float(_reachable_top(lo, hi, max_tilt))) / 2 if prefer is None else prefer
     return min(tilt_candidates(lo, hi, max_tilt, accuracy, count), key=lambda t: (cost(t), abs(t - middle), t))
 
 

@@ -8,6 +8,9 @@ import pytest
 
 from analyzer import PlanParams, analyze_part, wobble_kernel
 from analyzer.probability import replay_odds
+from analyzer import markov
+from analyzer.spectrum import HALF_PI, choose_tilt, margin_tilts, tilt_candidates
+from scipy.sparse import csr_matrix
 from analyzer import dynamics as dy
 from analyzer.feeder import Feeder
 from analyzer.serialize import plan_to_dict
@@ -264,3 +267,36 @@ def convex_hull_of(points):
     import trimesh
 
     return trimesh.Trimesh(points).convex_hull
+
+
+def test_dynamic_tilts_settle_fastest_keeping_the_tilt_accuracy():
+    """The dynamic model's tilts are chosen by the probability cost, as the quasi-static
+    ones are: random polytope B's one step (window 22.27-33.46 deg, hazards all through it)
+    keeps the feeder's tilt accuracy from both window ends and settles in far fewer
+    wobbles than at the largest-margin tilt (25.45 deg, the middle of the widest gap
+    between hazards), where its kernel passes the part among four faces for hundreds of
+    wobbles."""
+    plan = analyze_part(random_polytope(np.random.default_rng(21), 16), params=DYNAMIC)
+    (k,) = plan_to_dict(plan)["recommended"]["strategy"]
+    step = plan.probabilities.odds((k,)).steps[0]
+    lo, hi = plan.spectrum.window_lo[k], plan.spectrum.window_hi[k]
+    accuracy = math.radians(plan.feeder.tilt_accuracy_deg)
+    assert lo + accuracy - 1e-12 <= step.tilt <= hi - accuracy + 1e-12
+    margin = margin_tilts(plan.wobbles.window_lo, plan.wobbles.window_hi, plan.wobbles.hazards,
+                          plan.feeder.max_tilt)[k]
+    assert step.tilt != margin and plan.spectrum.tilt[k] == step.tilt
+    stable = np.asarray(plan.transitions.stable)
+    at_margin = markov.settling(csr_matrix(wobble_kernel(plan, math.degrees(margin))), stable,
+                                plan.probabilities.start, plan.feeder.settle_probability, at_least=1)
+    assert step.expected_wobbles < at_margin.expected / 10
+
+
+def test_tilts_the_probabilities_cannot_tell_apart_go_to_the_preferred_one():
+    """``choose_tilt`` with a cost that ties every candidate: the candidate nearest
+    ``prefer`` (the dynamic model's largest hazard margin), by default the middle."""
+    lo, hi, acc = 0.2, 0.6, 0.01
+    cands = tilt_candidates(lo, hi, HALF_PI, acc)
+    assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: 0) == cands[2]
+    assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: 0, prefer=0.27) == cands[1]
+    assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: 0, prefer=1.0) == cands[-1]
+    assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: -t, prefer=0.0) == cands[-1]  # the cost first

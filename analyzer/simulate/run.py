@@ -85,10 +85,10 @@ def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_pe
     """Where in each step's window the plan holds on the simulated table: for every step
     of the recommended strategy, ``tilts_per_step`` replays (the same starts and seed as
     ``simulate_plan``) with that step's tilt at the middles of as many equal slices of its
-    window (``scan_grid``).  The plan's own tilt has the model's largest margin; the
+    window (``scan_grid``).  The plan's own tilt settles the part fastest in its model; the
     simulator may find that part of the window carries the part past faces the model stops
-    it on (validation/README.md: polytope A ends as planned from every start at 34-39 deg,
-    from 5-10 of 11 at 41-46 deg).  () without a strategy."""
+    it on (validation/README.md: with 2 s ramps polytope A ends as planned from every start
+    at 34-39 deg, from 5-10 of 11 at 41-46 deg).  () without a strategy."""
     schedule = recommended_schedule(plan)
     if schedule is None:
         return ()
