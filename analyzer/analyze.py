@@ -289,6 +289,25 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
             raise ValueError(f"initial faces {bad or init} are not resting faces of the part")
         init_bits = planner.encode(init)
 
+    # The part's wobbles (probability.py), made before the searches: the dynamic planner
+    # ranks equally short strategies by their expected wobbles.  Planned again with the
+    # same centre of mass (another feeder): the same drop model and kernels.
+    wobbling = no_odds = None
+    try:
+        if same and again in WOBBLINGS:
+            wobbling = WOBBLINGS[again].for_feeder(feeder)
+        elif graphs is None:
+            wobbling = Wobbling(faces, trans, c, feeder)
+        elif samples is None:  # the same part again, whose probabilities had failed
+            wobbling = plan_wobbling(again).for_feeder(feeder)
+        else:
+            wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
+    except GeometryError as exc:
+        no_odds = exc
+    if graphs is not None and wobbling is not None:
+        arriving = None if initial is None else planner.decode(init_bits)
+        planner.rank = lambda actions, sp=spectrum: wobbling.expected_wobbles(sp, graphs, actions, arriving)
+
     # The budget is the part's: shared out over its searches (each gets at least a tenth),
     # so a part with many minimal outcomes stays bounded.
     minimal = planner.minimal_outcomes(init_bits)
@@ -328,22 +347,13 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
     # tilts), then the drop distribution and every strategy's odds, the margins' robust
     # alternatives too.  The dynamic model's kernel follows its falls; its ties go to its
     # spectrum's tilts, chosen against momentum.
-    wobbling = None
-    try:
-        # Planned again with the same centre of mass (another feeder): the same drop
-        # model and kernels.
-        if same and again in WOBBLINGS:
-            wobbling = WOBBLINGS[again].for_feeder(feeder)
-        elif graphs is None:
-            wobbling = Wobbling(faces, trans, c, feeder)
-        elif samples is None:  # the same part again, whose probabilities had failed
-            wobbling = plan_wobbling(again).for_feeder(feeder)
-        else:
-            wobbling = DynamicWobbling(faces, trans, c, feeder, rigid, samples)
-        spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
-    except GeometryError as exc:
-        wobbling = None
-        warnings.append(f"no drop or wobble probabilities: {exc}")
+    if wobbling is not None:
+        try:
+            spectrum = wobbling.tilts(spectrum, hier, [s for s in strategies if s is not None])
+        except GeometryError as exc:
+            wobbling, no_odds = None, exc
+    if no_odds is not None:
+        warnings.append(f"no drop or wobble probabilities: {no_odds}")
 
     # -- centre-of-mass margins of every strategy above, faces' and poses' (margins.py): tilts
     # set exactly, and off by half the feeder's tilt accuracy.  (They follow the quasi-static

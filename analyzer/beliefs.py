@@ -7,7 +7,9 @@ This search needs only that an action maps a belief X to the union of its faces'
 projections F_k({f}).  It visits every belief reachable from the initial one, layer by
 layer (so with the fewest wobbles first, and within a layer the widest narrowest window),
 until none is new or the step budget runs out; ``exact`` is True when it finished.  The
-minimal outcomes are the inclusion-minimal beliefs it reached.
+minimal outcomes are the inclusion-minimal beliefs it reached.  Strategies that tie on both
+(up to ``TIES`` per belief) are kept, and ``rank`` (the part's expected wobbles, set by
+analyze.py) decides between them: among equally short strategies, the fastest.
 """
 from __future__ import annotations
 
@@ -16,6 +18,10 @@ import numpy as np
 from .cover import from_bits, to_bits
 from .strategy import Strategy
 from .wobbles import WobbleGraphs
+
+#: The most strategies tied on length and narrowest window kept per belief (the first ones
+#: found, in the search's order); ``rank`` chooses among those reaching a target.
+TIES = 8
 
 
 class BeliefPlanner:
@@ -26,6 +32,9 @@ class BeliefPlanner:
     feasible: those the feeder can perform (default all): ``shortest`` looks among them
               first (``feasible_planner``), so a strategy it can perform beats a shorter
               one it cannot.
+    rank:     None, or a function of a strategy's actions whose least value ``shortest``
+              prefers among strategies tied on length and narrowest window (analyze.py:
+              the expected wobbles); without it, the first one found.
     """
 
     def __init__(self, graphs: WobbleGraphs, budget: int = 200_000, levels=None, feasible=None):
@@ -46,6 +55,7 @@ class BeliefPlanner:
         self.actions = sorted(rep.values())
         self._explored: dict = {}
         self._feasible_planner = None
+        self.rank = None
 
     @property
     def feasible_planner(self) -> "BeliefPlanner":
@@ -54,6 +64,7 @@ class BeliefPlanner:
             return self
         if self._feasible_planner is None:
             self._feasible_planner = BeliefPlanner(self.graphs, self.budget, levels=self.feasible & set(self.levels))
+        self._feasible_planner.rank = self.rank
         return self._feasible_planner
 
     def encode(self, faces) -> int:
@@ -85,17 +96,18 @@ class BeliefPlanner:
                         feasible=all(a in self.feasible for a in actions))
 
     def explore(self, initial: int):
-        """({belief: (wobbles, narrowest window, actions)}, finished): every belief
-        reachable from ``initial`` with its shortest, then widest, strategy."""
+        """({belief: (wobbles, narrowest window, strategies)}, finished): every belief
+        reachable from ``initial`` with its shortest, then widest, strategies (action
+        tuples, at most ``TIES``, the first found first)."""
         if initial in self._explored:
             return self._explored[initial]
-        best = {initial: (0, float(np.pi / 2), ())}
+        best = {initial: (0, float(np.pi / 2), ((),))}
         layer = [initial]
         steps, finished = self.budget, True
         while layer and finished:
             found: dict = {}
             for b in sorted(layer):
-                length, window, path = best[b]
+                length, window, paths = best[b]
                 for k in self.actions:
                     if steps <= 0:
                         finished = False
@@ -106,7 +118,9 @@ class BeliefPlanner:
                         continue
                     w = min(window, float(self.width[k]))
                     if nb not in found or w > found[nb][1]:
-                        found[nb] = (length + 1, w, path + (k,))
+                        found[nb] = (length + 1, w, tuple(p + (k,) for p in paths[:TIES]))
+                    elif w == found[nb][1] and len(found[nb][2]) < TIES:
+                        found[nb] = (length + 1, w, (found[nb][2] + tuple(p + (k,) for p in paths))[:TIES])
                 if not finished:
                     break
             best.update(found)
@@ -125,16 +139,22 @@ class BeliefPlanner:
 
     def shortest(self, initial: int, target: int, budget: int | None = None) -> Strategy | None:
         """A strategy with the fewest wobbles whose outcome lies inside ``target`` (then
-        the widest narrowest window), or None if the search reached none.  ``budget`` is
-        accepted for the interface; one exploration per initial set serves every target."""
+        the widest narrowest window, then the least ``rank``), or None if the search reached
+        none.  ``budget`` is accepted for the interface; one exploration per initial set
+        serves every target."""
         feasible = self.feasible_planner
         if feasible is not self:
             found = feasible.shortest(initial, target)
             if found is not None:
                 return found
         best, finished = self.explore(initial)
-        fits = [(length, -w, path) for b, (length, w, path) in best.items() if b & ~target == 0]
+        fits = [(length, -w, paths) for b, (length, w, paths) in best.items() if b & ~target == 0]
         if not fits:
             return None
-        _, _, path = min(fits)
+        least = min((length, w) for length, w, _ in fits)
+        if self.rank is None:
+            path = min(paths[0] for length, w, paths in fits if (length, w) == least)
+        else:
+            tied = sorted({p for length, w, paths in fits if (length, w) == least for p in paths})
+            path = tied[0] if len(tied) == 1 else min(tied, key=lambda p: (round(self.rank(p), 9), p))
         return self.strategy(initial, path, exact=finished)

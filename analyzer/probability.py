@@ -144,13 +144,19 @@ class Wobbling:
         self.settle = self.drop.settles_on
         self.made: dict = {}  # tilt -> (the model's moves, kernel, its chain among the stable faces)
         self.chosen: dict = {}  # action -> tilt
+        self._memos: dict = {}  # start distribution's bytes -> expected_wobbles' odds memo
+
+    #: Whether a tilt that settles within the feeder's ``max_repetitions`` is as good as a
+    #: faster one (the spectrum's tilt then decides): the dynamic model's, whose window
+    #: ends are less sure than the quasi-static models' (``tilts``).
+    fast_enough = False
 
     def for_feeder(self, feeder: Feeder) -> "Wobbling":
         """The same part's wobbles for another feeder (advice.py plans a part again with
         one limit changed): the drop model, the tips and every kernel computed so far
         shared, since none depends on the feeder; the tilts chosen afresh."""
         other = copy.copy(self)
-        other.feeder, other.chosen = feeder, {}
+        other.feeder, other.chosen, other._memos = feeder, {}, {}
         return other
 
     def _make(self, tilts) -> None:
@@ -177,8 +183,15 @@ class Wobbling:
         spectrum's own tilt (the middle; the dynamic model's largest hazard margin), which
         also stands where the tilt accuracy leaves a single candidate.  ``hierarchy``: the
         ``ClassHierarchy``, or the dynamic model's ``WobbleGraphs``."""
-        feeder, stable, q = self.feeder, self.stable, self.feeder.settle_probability
         used = sorted({k for s in strategies for k in s.actions})
+        self._choose(spectrum, hierarchy, used)
+        return with_tilts(spectrum, {k: self.chosen[k] for k in used})
+
+    def _choose(self, spectrum: Spectrum, hierarchy, used: list) -> None:
+        """``tilts``' choice for the actions ``used``, into ``self.chosen``."""
+        if not used:
+            return
+        feeder, stable, q = self.feeder, self.stable, self.feeder.settle_probability
         accuracy = math.radians(feeder.tilt_accuracy_deg)
         span = {k: (float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k])) for k in used}
         candidates = {k: tilt_candidates(*span[k], feeder.max_tilt, accuracy) for k in used}
@@ -196,48 +209,64 @@ class Wobbling:
             # tilt is slow to settle), then its expected wobbles (to 1e-9: equal costs must
             # tie, not go by roundoff).  Each of those decides only between the tilts tied on
             # the ones before (the wobbles take the chain's products, the expected wobbles a
-            # solve), so only those get it.
+            # solve), so only those get it.  With ``fast_enough`` every tilt that settles
+            # within the feeder's limit costs the same: among those the margin decides.
             chains = {t: self.made[t][2] for t in candidates[k]}
             stuck = {t: int((c.recurrent_states() & moving).sum()) for t, c in chains.items()}
             fewest = min(stuck.values())
             counts = {t: (stuck[t], c.worst_repetitions(q, cap=feeder.max_repetitions + 1) if stuck[t] == fewest else 0)
                       for t, c in chains.items()}
+            if self.fast_enough:
+                counts = {t: (c[0], 0) if c[1] is not None and c[1] <= feeder.max_repetitions else c
+                          for t, c in counts.items()}
             least = min(counts.values())
             tied = sum(c == least for c in counts.values()) > 1
+            weigh = tied and not (self.fast_enough and least[1] == 0)
 
             def cost(tilt):
-                if tied and counts[tilt] == least:
+                if weigh and counts[tilt] == least:
                     return counts[tilt] + (round(chains[tilt].worst_expected(), 9),)
                 return counts[tilt] + (0.0,)  # (not the least: the later parts cannot decide)
             self.chosen[k] = choose_tilt(*span[k], feeder.max_tilt, accuracy, cost, prefer=float(spectrum.tilt[k]))
-        return with_tilts(spectrum, self.chosen)
+
+    def expected_wobbles(self, spectrum: Spectrum, hierarchy, actions, initial) -> float:
+        """The expected wobbles of the strategy ``actions`` for parts arriving on ``initial``
+        (face ids, or None for the drop distribution), each action at the tilt ``tilts``
+        chooses for it (one per action, whatever strategy uses it): what the dynamic
+        planner weighs between equally short strategies (beliefs.py)."""
+        actions = tuple(actions)
+        self._choose(spectrum, hierarchy, sorted(set(actions) - set(self.chosen)))
+        start = _start(self.drop.probability, self.settle, initial)
+        memo = self._memos.setdefault(start.tobytes(), {(): StrategyOdds(start=start, steps=())})
+        return self._odds(actions, self.chosen, memo).expected_wobbles
+
+    def _odds(self, actions: tuple, tilt_of: dict, memo: dict) -> StrategyOdds:
+        """The odds of ``actions``, each at ``tilt_of[k]``, from ``memo[()]``'s start (memo:
+        prefix -> odds, filled on the way)."""
+        if actions not in memo:
+            before = self._odds(actions[:-1], tilt_of, memo)
+            k = actions[-1]
+            self._make([tilt_of[k]])
+            chain = self.made[tilt_of[k]][2]
+            s = chain.settling(before.final, self.feeder.settle_probability, at_least=1)
+            if s.repetitions is None:
+                # Never settled in practice: the distribution after LIMIT wobbles.
+                reps, after = None, markov.after(self.kernel(tilt_of[k]), before.final, markov.LIMIT)
+            else:
+                reps, after = max(1, s.repetitions), s.after
+            step = StepOdds(action=k, tilt=tilt_of[k], repetitions=reps, expected_wobbles=s.expected,
+                            distribution=after)
+            memo[actions] = StrategyOdds(start=before.start, steps=before.steps + (step,))
+        return memo[actions]
 
     def probabilities(self, spectrum: Spectrum, hierarchy: ClassHierarchy, strategies, initial) -> PartProbabilities:
         """The odds of ``strategies`` for parts arriving on ``initial`` (face ids, or None
         for the drop distribution), each step at its action's tilt in ``spectrum``."""
-        stable, q = self.stable, self.feeder.settle_probability
         tilt_of = {k: float(spectrum.tilt[k]) for s in strategies for k in s.actions}
         self._make(tilt_of.values())
         start = _start(self.drop.probability, self.settle, initial)
         memo: dict = {(): StrategyOdds(start=start, steps=())}
-
-        def odds(actions):
-            if actions not in memo:
-                before = odds(actions[:-1])
-                k = actions[-1]
-                chain = self.made[tilt_of[k]][2]
-                s = chain.settling(before.final, q, at_least=1)
-                if s.repetitions is None:
-                    # Never settled in practice: the distribution after LIMIT wobbles.
-                    reps, after = None, markov.after(self.kernel(tilt_of[k]), before.final, markov.LIMIT)
-                else:
-                    reps, after = max(1, s.repetitions), s.after
-                step = StepOdds(action=k, tilt=tilt_of[k], repetitions=reps, expected_wobbles=s.expected,
-                                distribution=after)
-                memo[actions] = StrategyOdds(start=start, steps=before.steps + (step,))
-            return memo[actions]
-
-        per = {tuple(s.actions): odds(tuple(s.actions)) for s in strategies}
+        per = {tuple(s.actions): self._odds(tuple(s.actions), tilt_of, memo) for s in strategies}
         check = self._kernel_check(hierarchy, spectrum)
         return PartProbabilities(drop=self.drop, start=start, tilts=tuple(sorted(self.chosen.items())),
                                  strategies=tuple(per.items()), check=check)
@@ -256,6 +285,8 @@ class DynamicWobbling(Wobbling):
     on a resting face it rolled over, each equally likely, or, having rolled over none,
     lands as if dropped afresh (the drop distribution): the planner's graphs let it end on
     any resting face."""
+
+    fast_enough = True
 
     def __init__(self, faces: Faces, transitions: Transitions, com: np.ndarray, feeder: Feeder,
                  part: RigidPart, samples: Samples):

@@ -2,8 +2,9 @@
 ``analyze_part(..., PlanParams(model="dynamic"))`` against the physical model's on the same
 part, with the hull faces, resting faces and actions of each, and the part of the dynamic
 time spent on its probabilities (``probability.DynamicWobbling``: the drop model, the
-kernels at the used tilts, the chains; timed inside the same call) with its ratio to the
-rest (issue 14's target: at most 0.5).
+kernels at the candidate tilts, the tilt choice, the chains, the expected wobbles the
+belief search ranks equally short strategies by; timed inside the same call) with its
+ratio to the rest (issue 14's target: at most 0.5).
 
 Parts: the demo catalog's tetrahedron, pebble, L-bracket and coin, and random polytopes
 ``random_polytope(default_rng(seed), n)`` of n = 12, 30, 100 points (seeds 1, 2, 3).
@@ -39,6 +40,9 @@ def _timing(fn):
 
 probability.DynamicWobbling.__init__ = _timing(probability.DynamicWobbling.__init__)
 probability.DynamicWobbling.probabilities = _timing(probability.DynamicWobbling.probabilities)
+# The tilt choice, and the expected wobbles the belief search ranks equal strategies by.
+probability.DynamicWobbling.tilts = _timing(probability.Wobbling.tilts)
+probability.DynamicWobbling.expected_wobbles = _timing(probability.Wobbling.expected_wobbles)
 
 
 def timed(src, com, model):

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from analyzer import PlanParams, analyze_part, wobble_kernel
-from analyzer.probability import replay_odds
+from analyzer.probability import plan_wobbling, replay_odds
+from analyzer.analyze import _dynamic_spectrum
+from analyzer.beliefs import BeliefPlanner
 from analyzer import markov
 from analyzer.spectrum import HALF_PI, choose_tilt, margin_tilts, tilt_candidates
 from scipy.sparse import csr_matrix
@@ -300,3 +302,44 @@ def test_tilts_the_probabilities_cannot_tell_apart_go_to_the_preferred_one():
     assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: 0, prefer=0.27) == cands[1]
     assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: 0, prefer=1.0) == cands[-1]
     assert choose_tilt(lo, hi, HALF_PI, acc, lambda t: -t, prefer=0.0) == cands[-1]  # the cost first
+
+
+def test_a_dynamic_tilt_fast_enough_for_the_feeder_keeps_the_largest_margin():
+    """Where tilts of the window settle within the feeder's ``max_repetitions``, the dynamic
+    model does not trade margin for speed: the L-bracket's step is the candidate tilt
+    nearest the largest-margin tilt among those that settle within the limit, although a
+    faster one exists."""
+    plan = analyze_part("catalogs/demo/brackets/l_bracket.stl", params=DYNAMIC)
+    (k,) = plan_to_dict(plan)["recommended"]["strategy"]
+    feeder, stable = plan.feeder, np.asarray(plan.transitions.stable)
+    margin = margin_tilts(plan.wobbles.window_lo, plan.wobbles.window_hi, plan.wobbles.hazards, feeder.max_tilt)[k]
+    cands = tilt_candidates(float(plan.spectrum.window_lo[k]), float(plan.spectrum.window_hi[k]), feeder.max_tilt,
+                            math.radians(feeder.tilt_accuracy_deg))
+    reps = {t: markov.worst(csr_matrix(wobble_kernel(plan, math.degrees(t))), stable,
+                            feeder.settle_probability).repetitions for t in cands}
+    enough = [t for t in cands if reps[t] <= feeder.max_repetitions]
+    chosen = plan.spectrum.tilt[k]
+    assert chosen == min(enough, key=lambda t: abs(t - margin))
+    assert min(reps.values()) < reps[chosen]
+
+
+def test_equally_short_dynamic_strategies_go_to_the_fewest_expected_wobbles():
+    """Among the strategies the belief search finds equally short and equally wide (its
+    kept ties), each outcome's strategy is the one with the fewest expected wobbles from
+    the drop distribution, every action at the tilt the plan's rule gives it.  On this
+    10-point polytope one outcome has two such strategies that differ in speed."""
+    plan = analyze_part(random_polytope(np.random.default_rng(22), 10), params=DYNAMIC)
+    raw = _dynamic_spectrum(plan.wobbles, plan.transitions.angle, plan.feeder.max_tilt)
+    wobbling = plan_wobbling(plan)
+    search = BeliefPlanner(plan.wobbles)
+    best, _ = search.explore(search.resting)
+    differing = 0
+    for s in plan.outcomes:
+        target = search.encode(s.outcome)
+        fits = [(length, w, paths) for b, (length, w, paths) in best.items() if b & ~target == 0]
+        least = min((length, -w) for length, w, _ in fits)
+        tied = {p for length, w, paths in fits if (length, -w) == least for p in paths}
+        speed = {p: round(wobbling.expected_wobbles(raw, plan.wobbles, p, None), 9) for p in tied}
+        assert s.actions == min(tied, key=lambda p: (speed[p], p))
+        differing += len(set(speed.values())) > 1
+    assert differing >= 1
