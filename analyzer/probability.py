@@ -39,7 +39,7 @@ from .feeder import Feeder
 from .frozen import ReadOnlyArrays
 from .hull import Faces
 from .spectrum import Spectrum, choose_tilt, tilt_candidates, with_tilts
-from .sweep import ROLLS_AWAY, Samples, sample_wobbles, wobble_kernels
+from .sweep import CHOICE_PSI_TOL, KERNEL_PSI_TOL, ROLLS_AWAY, Samples, sample_wobbles, wobble_kernels
 from .wobble import DENSE_KERNEL, kernel_from, kernel_of, moves_at, stable_block, tilted_landing, tips
 from .wobbles import WobbleGraphs
 
@@ -168,6 +168,11 @@ class Wobbling:
                 p = kernel_of(m, self.stable, self.settle)
                 self.made[tilt] = (m, p, markov.Chain(p, self.stable))
 
+    def _candidates(self, tilts) -> dict:
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs: the kernels' own."""
+        self._make(tilts)
+        return {t: self.made[t][2] for t in tilts}
+
     def kernel(self, tilt: float):
         """The kernel at ``tilt`` (one already made: ``_make``), dense or CSR."""
         m, p, chain = self.made[tilt]
@@ -196,7 +201,7 @@ class Wobbling:
         span = {k: (float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k])) for k in used}
         candidates = {k: tilt_candidates(*span[k], feeder.max_tilt, accuracy) for k in used}
         # Every candidate tilt of every used action in one pass of the chains.
-        self._make({c for k in used for c in candidates[k]})
+        chains_at = self._candidates({c for k in used for c in candidates[k]})
         for k in used:
             if len(candidates[k]) == 1:  # (no room for a choice: no cost to weigh)
                 self.chosen[k] = float(spectrum.tilt[k])
@@ -211,7 +216,7 @@ class Wobbling:
             # the ones before (the wobbles take the chain's products, the expected wobbles a
             # solve), so only those get it.  With ``fast_enough`` every tilt that settles
             # within the feeder's limit costs the same: among those the margin decides.
-            chains = {t: self.made[t][2] for t in candidates[k]}
+            chains = {t: chains_at[t] for t in candidates[k]}
             stuck = {t: int((c.recurrent_states() & moving).sum()) for t, c in chains.items()}
             fewest = min(stuck.values())
             counts = {t: (stuck[t], c.worst_repetitions(q, cap=feeder.max_repetitions + 1) if stuck[t] == fewest else 0)
@@ -292,13 +297,26 @@ class DynamicWobbling(Wobbling):
                  part: RigidPart, samples: Samples):
         self._setup(faces, transitions, com, feeder)
         self.part, self.samples = part, samples
-        # self.made: tilt -> ((faces, share) rolling away, kernel, its chain)
+        # self.made: tilt -> ((faces, share) rolling away, kernel, its chain); self.rough:
+        # the same at the candidate tilts, coarser (``_candidates``).
+        self.rough: dict = {}
 
     def _make(self, tilts) -> None:
-        new = sorted(set(tilts) - set(self.made))
+        self.made.update(self._kernels(sorted(set(tilts) - set(self.made)), KERNEL_PSI_TOL))
+
+    def _candidates(self, tilts) -> dict:
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs, from kernels whose
+        boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (a tenth of the cost;
+        the chosen tilt's kernel is then made in full)."""
+        self.rough.update(self._kernels(sorted(set(tilts) - set(self.rough)), CHOICE_PSI_TOL))
+        return {t: self.rough[t][2] for t in tilts}
+
+    def _kernels(self, new: list, tol: float) -> dict:
+        """{tilt: ((faces, share) rolling away, kernel, its chain)} at the tilts ``new``."""
+        out: dict = {}
         landing = _start(self.drop.probability, self.settle, None)
         lands = np.flatnonzero(landing > 0)
-        for tilt, (src, to, p, rolled) in zip(new, wobble_kernels(self.part, self.samples, new)):
+        for tilt, (src, to, p, rolled) in zip(new, wobble_kernels(self.part, self.samples, new, tol)):
             away = to == ROLLS_AWAY
             rows = np.concatenate([src[~away], np.repeat(src[away], len(lands))])
             cols = np.concatenate([to[~away], np.tile(lands, int(away.sum()))])
@@ -306,7 +324,8 @@ class DynamicWobbling(Wobbling):
             kern = kernel_from(rows, cols, vals, self.settle)
             share = np.bincount(src, rolled, len(self.stable))
             faces = np.flatnonzero(share > 0)
-            self.made[tilt] = ((faces, share[faces]), kern, markov.Chain(kern, self.stable))
+            out[tilt] = ((faces, share[faces]), kern, markov.Chain(kern, self.stable))
+        return out
 
     def probabilities(self, spectrum: Spectrum, hierarchy, strategies, initial) -> PartProbabilities:
         self.chosen = {k: float(spectrum.tilt[k]) for s in strategies for k in s.actions}

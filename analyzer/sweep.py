@@ -40,6 +40,9 @@ REFINE = 1
 #: each then moves a probability by at most KERNEL_PSI_TOL / (4 pi), far below the 1e-9
 #: the documents round to.
 KERNEL_PSI_TOL = 1e-10
+#: The width the candidate tilts of a step are compared at (probability.DynamicWobbling):
+#: probabilities within ~1e-5, enough to rank five tilts at a tenth of the cost.
+CHOICE_PSI_TOL = 1e-4
 #: New directions per kernel boundary and round: 16 pieces a round, so the few boundaries
 #: need a third of bisection's rounds (a round's cost is mostly per stage, not per direction).
 KERNEL_REFINE = 15
@@ -193,7 +196,7 @@ def outcomes_at(samples: Samples, tilts) -> np.ndarray:
     return samples.stage_final[stages_at(samples, tilts)]
 
 
-def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
+def wobble_kernels(part: RigidPart, samples: Samples, tilts, tol: float = KERNEL_PSI_TOL) -> list:
     """Per tilt (radians), the one-wobble distribution from every face of ``samples``
     (``sample_wobbles``), the downhill direction uniform on the circle: rows (face,
     outcome, p, rolled) sorted by (face, outcome), p the share of directions whose wobble
@@ -201,7 +204,7 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
     part away.  A part that rolls away stops on one of the faces of ``samples`` it rolled
     over, each equally likely (the quasi-static kernel's loop rule); where it rolled over
     none the outcome is ROLLS_AWAY.  Between neighbouring directions whose outcome differs
-    the boundary is narrowed to KERNEL_PSI_TOL and its arc split evenly; like the table,
+    the boundary is narrowed to ``tol`` radians and its arc split evenly; like the table,
     this assumes no run of directions narrower than the grid step hides between two
     directions with the same outcome."""
     tilts = [float(t) for t in tilts]
@@ -210,7 +213,7 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts) -> list:
         return [(none, none, none * 0.0, none * 0.0) for _ in tilts]
     resting = np.unique(samples.face)
     bases = {f: directions(part, f)[0] for f in resting.tolist()}
-    samples = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), KERNEL_PSI_TOL, KERNEL_REFINE)
+    samples = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), tol, KERNEL_REFINE)
     order = np.lexsort((samples.psi, samples.face))
     f, psi = samples.face[order], samples.psi[order]
     nxt = _next_in_face(f)

@@ -343,3 +343,31 @@ def test_equally_short_dynamic_strategies_go_to_the_fewest_expected_wobbles():
         assert s.actions == min(tied, key=lambda p: (speed[p], p))
         differing += len(set(speed.values())) > 1
     assert differing >= 1
+
+
+@pytest.mark.parametrize("source", ["catalogs/demo/brackets/l_bracket.stl", "catalogs/demo/misc/pebble.stl", 21, 38])
+def test_candidate_tilts_ranked_on_coarse_kernels_are_those_full_kernels_rank_first(source):
+    """The candidates of a step are ranked on kernels narrowed to ``CHOICE_PSI_TOL`` only:
+    each used action's tilt is the one the rule picks from the full kernels at every
+    candidate (made one by one, ``wobble_kernel``): the fewest faces stuck, then the
+    slowest start's wobbles, any count within the feeder's limit being fast enough, then
+    the expected wobbles, ties to the largest hazard margin."""
+    part = random_polytope(np.random.default_rng(source), 16) if isinstance(source, int) else source
+    plan = analyze_part(part, params=DYNAMIC)
+    feeder, stable, g = plan.feeder, np.asarray(plan.transitions.stable), plan.wobbles
+    q, limit = feeder.settle_probability, feeder.max_repetitions
+    margin = margin_tilts(g.window_lo, g.window_hi, g.hazards, feeder.max_tilt)
+    for k, chosen in plan.probabilities.tilts:
+        cands = tilt_candidates(float(g.window_lo[k]), float(g.window_hi[k]), feeder.max_tilt,
+                                math.radians(feeder.tilt_accuracy_deg))
+        if len(cands) == 1:
+            assert chosen == margin[k]
+            continue
+        moving = stable & ~(g.recurrent_at(k) & g.resting)
+
+        def cost(t):
+            chain = markov.Chain(csr_matrix(wobble_kernel(plan, math.degrees(t))), stable)
+            reps = chain.worst_repetitions(q, cap=limit + 1)
+            return (int((chain.recurrent_states() & moving).sum()), 0 if reps <= limit else reps,
+                    0.0 if reps <= limit else round(chain.worst_expected(), 6))
+        assert chosen == min(cands, key=lambda t: (cost(t), abs(t - margin[k]), t)), k
