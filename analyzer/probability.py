@@ -306,7 +306,7 @@ class DynamicWobbling(Wobbling):
 
     def _candidates(self, tilts) -> dict:
         """{tilt: chain} at the candidate tilts ``_choose`` weighs, from kernels whose
-        boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (a tenth of the cost;
+        boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (about a quarter of the cost;
         the chosen tilt's kernel is then made in full)."""
         self.rough.update(self._kernels(sorted(set(tilts) - set(self.rough)), CHOICE_PSI_TOL))
         return {t: self.rough[t][2] for t in tilts}

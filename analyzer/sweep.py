@@ -41,7 +41,7 @@ REFINE = 1
 #: the documents round to.
 KERNEL_PSI_TOL = 1e-10
 #: The width the candidate tilts of a step are compared at (probability.DynamicWobbling):
-#: probabilities within ~1e-5, enough to rank five tilts at a tenth of the cost.
+#: probabilities within ~1e-5, enough to rank five tilts at about a quarter of the cost.
 CHOICE_PSI_TOL = 1e-4
 #: New directions per kernel boundary and round: 16 pieces a round, so the few boundaries
 #: need a third of bisection's rounds (a round's cost is mostly per stage, not per direction).
