@@ -306,7 +306,13 @@ def _analyze(mesh_or_path, com, params, initial, target, feeder, declared_poses,
         no_odds = exc
     if graphs is not None and wobbling is not None:
         arriving = None if initial is None else planner.decode(init_bits)
-        planner.rank = lambda actions, sp=spectrum: wobbling.expected_wobbles(sp, graphs, actions, arriving)
+
+        def rank(actions, sp=spectrum):
+            try:
+                return wobbling.expected_wobbles(sp, graphs, actions, arriving)
+            except GeometryError:  # (the tilt choice below fails too, and the plan says so)
+                return 0.0
+        planner.rank = rank
 
     # The budget is the part's: shared out over its searches (each gets at least a tenth),
     # so a part with many minimal outcomes stays bounded.

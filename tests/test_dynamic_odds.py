@@ -371,3 +371,19 @@ def test_candidate_tilts_ranked_on_coarse_kernels_are_those_full_kernels_rank_fi
             return (int((chain.recurrent_states() & moving).sum()), 0 if reps <= limit else reps,
                     0.0 if reps <= limit else round(chain.worst_expected(), 6))
         assert chosen == min(cands, key=lambda t: (cost(t), abs(t - margin[k]), t)), k
+
+
+def test_dynamic_kernels_that_fail_leave_the_plan_without_odds(monkeypatch):
+    """A dynamic kernel that cannot be made (here a GeometryError injected into the sweep)
+    while the belief search ranks equally short strategies leaves the plan intact, in the
+    search's own order, without odds, and says why."""
+    import analyzer.probability as probability
+    from analyzer.errors import GeometryError
+
+    def broken(*args, **kwargs):
+        raise GeometryError("test: no kernel")
+
+    monkeypatch.setattr(probability, "wobble_kernels", broken)
+    plan = analyze_part(random_polytope(np.random.default_rng(22), 10), params=DYNAMIC)
+    assert plan.probabilities is None and plan.outcomes
+    assert any("no drop or wobble probabilities: test: no kernel" in w for w in plan.warnings)
