@@ -375,8 +375,8 @@ def test_candidate_tilts_ranked_on_coarse_kernels_are_those_full_kernels_rank_fi
 
 def test_dynamic_kernels_that_fail_leave_the_plan_without_odds(monkeypatch):
     """A dynamic kernel that cannot be made (here a GeometryError injected into the sweep)
-    while the belief search ranks equally short strategies leaves the plan intact, in the
-    search's own order, without odds, and says why."""
+    while the belief search ranks equally short strategies leaves the plan intact (its
+    ties going to the lowest action ids), without odds, and says why."""
     import analyzer.probability as probability
     from analyzer.errors import GeometryError
 
