@@ -1,10 +1,12 @@
 """The dynamic model's wobble kernel and odds (docs/theory.md, "Probabilities of the dynamic
 model"): a closed form, a Monte Carlo of the same model that does not go through the
-kernel's sweep, the kernel against the dynamic planner's graphs, and the odds in plans."""
+kernel's sweep, the kernel against the dynamic planner's graphs, the odds in plans, the
+steps' tilts chosen by the odds, and equally short strategies ranked by them."""
 import math
 
 import numpy as np
 import pytest
+from scipy.sparse import csr_matrix
 
 from analyzer import PlanParams, analyze_part, wobble_kernel
 from analyzer.probability import plan_wobbling, replay_odds
@@ -12,7 +14,6 @@ from analyzer.analyze import _dynamic_spectrum
 from analyzer.beliefs import BeliefPlanner
 from analyzer import markov
 from analyzer.spectrum import HALF_PI, choose_tilt, margin_tilts, tilt_candidates
-from scipy.sparse import csr_matrix
 from analyzer import dynamics as dy
 from analyzer.feeder import Feeder
 from analyzer.serialize import plan_to_dict
