@@ -85,7 +85,8 @@ def scan_tilts(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, tilts_pe
     """Where in each step's window the plan holds on the simulated table: for every step
     of the recommended strategy, ``tilts_per_step`` replays (the same starts and seed as
     ``simulate_plan``) with that step's tilt at the middles of as many equal slices of its
-    window (``scan_grid``).  The plan's own tilt settles the part fastest in its model; the
+    window (``scan_grid``).  The plan's own tilt is its model's choice (the fastest to
+    settle; for a dynamic step fast enough for the feeder, the largest margin); the
     simulator may find that part of the window carries the part past faces the model stops
     it on (validation/README.md: with 2 s ramps polytope A ends as planned from every start
     at 34-39 deg, from 5-10 of 11 at 41-46 deg).  () without a strategy."""
