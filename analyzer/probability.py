@@ -189,7 +189,8 @@ class Wobbling:
         also stands where the tilt accuracy leaves a single candidate.  ``hierarchy``: the
         ``ClassHierarchy``, or the dynamic model's ``WobbleGraphs``."""
         used = sorted({k for s in strategies for k in s.actions})
-        self._choose(spectrum, hierarchy, used)
+        # (The dynamic search's ranking may have chosen some already: one tilt per action.)
+        self._choose(spectrum, hierarchy, [k for k in used if k not in self.chosen])
         return with_tilts(spectrum, {k: self.chosen[k] for k in used})
 
     def _choose(self, spectrum: Spectrum, hierarchy, used: list) -> None:

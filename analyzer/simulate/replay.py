@@ -89,7 +89,7 @@ def replay(engine: Engine, schedule: Schedule, part_name: str, *, settings, wobb
             complete = False
             break
         rng = np.random.default_rng([seed, i])
-        results.append(replay_start(engine, schedule, normals, tolerances, rng, wobbles, settings, start))
+        results.append(replay_start(engine, schedule, normals, tolerances, rng, counts, settings, start))
     tilts = tuple(s.tilt for s in schedule.steps)
     try:  # the plan's own odds of these starts (random drops: its start distribution)
         expected = replay_odds(schedule.plan, tilts, schedule.outcome, counts,
