@@ -18,7 +18,7 @@ from analyzer.shapes import Coin, box, random_polytope
 from analyzer.sweep import FLAT, ROLLS_AWAY, directions, wobble_table
 
 from dynamic_reference import DynamicReference
-from parts import random_parts
+from parts import UNLIMITED, random_parts
 
 SETTINGS = settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -162,9 +162,11 @@ def test_coin_keeps_the_papers_plan():
 @given(random_parts(max_points=8))
 def test_belief_search_matches_a_naive_bfs(part_):
     """Classes, projections and shortest strategies against plain reachability and a BFS
-    over beliefs (tests/dynamic_reference.py), from all resting faces and from a subset."""
+    over beliefs (tests/dynamic_reference.py), from all resting faces and from a subset.
+    The feeder performs every window (the BFS knows no feeder; with a tilt accuracy the
+    planner rightly prefers a longer feasible strategy to a shorter one it cannot perform)."""
     pts, com = part_
-    plan = analyze_part(pts, com=com, params=PlanParams(model="dynamic"))
+    plan = analyze_part(pts, com=com, params=PlanParams(model="dynamic"), feeder=UNLIMITED)
     ref = DynamicReference(plan)
     for k in range(plan.wobbles.m + 1):
         assert frozenset(np.flatnonzero(plan.hierarchy.recurrent[k]).tolist()) == ref.rec[k]
