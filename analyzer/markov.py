@@ -86,7 +86,7 @@ class Chain:
         self.sub = _sub(p, self.idx) if block is None else block
         self.rows, self.cols, data = _support(self.sub)
         self.label, self.rec = _recurrent(len(self.idx), self.rows, self.cols, data)
-        self._block = self._solved = self._steppers = None
+        self._block = self._solved = self._steppers = self._limits = None
         # Answers already given (a part planned again for another feeder shares its chains,
         # advice.py, and asks them again): pure functions of the question.
         self._settled, self._worst = {}, {}
@@ -138,6 +138,70 @@ class Chain:
             v = _power_apply(sub, v, at_least - n)
         full[self.idx] = v
         return Settling(n, expected, full)
+
+    def limit(self, start: np.ndarray) -> np.ndarray:
+        """(n,) where ``start`` (n,) ends after a step repeated without end: the mass it
+        sends into each closed class, spread by that class's stationary distribution (the
+        Cesaro limit of start P^n, which also holds for a periodic class).  ``start`` may
+        also be (m, n): m distributions at once."""
+        absorb, stationary = self._limit_parts()
+        x = np.asarray(start, dtype=np.float64)
+        rows = np.atleast_2d(x)
+        pi = rows[:, self.idx]
+        rec = np.flatnonzero(self.rec)
+        # Each class's mass: its states' columns summed (``_limit_parts`` orders them by class).
+        mass = np.add.reduceat(pi[:, rec[self._by_class]], self._class_starts, axis=1)
+        t = ~self.rec
+        if t.any():
+            mass += pi[:, t] @ absorb
+        full = np.zeros_like(rows)
+        full[:, self.idx[rec]] = mass[:, self._class[rec]] * stationary[rec]
+        return full[0] if x.ndim == 1 else full
+
+    def limit_values(self, values: np.ndarray) -> np.ndarray:
+        """(n, k) the expected ``values`` (n, k) of the face a part ends on after the
+        step repeated without end, from each start face: ``limit`` applied to columns
+        (faces outside the states get 0)."""
+        absorb, stationary = self._limit_parts()
+        v = np.asarray(values, dtype=np.float64)[self.idx]
+        per_class = np.zeros((absorb.shape[1], v.shape[1]))
+        np.add.at(per_class, self._class[self.rec], stationary[self.rec, None] * v[self.rec])
+        out = np.zeros((self.n, v.shape[1]))
+        inner = per_class[self._class]
+        t = ~self.rec
+        if t.any():
+            inner[t] = absorb @ per_class
+        out[self.idx] = inner
+        return out
+
+    def _limit_parts(self) -> tuple:
+        """(absorb, stationary): (transient states, closed classes) the probability of
+        ending in each class from each transient state, (I - Q)^-1 R; and per state of a
+        closed class its stationary probability within the class (0 elsewhere).  Classes
+        are numbered 0.. in ``self._class`` (per state; transient states get 0)."""
+        if self._limits is None:
+            label, rec = self.label, self.rec
+            classes, cls = np.unique(label[rec], return_inverse=True)
+            self._class = np.zeros(len(label), dtype=np.int64)
+            self._class[rec] = cls
+            # The recurrent states in class order, and where each class starts among them.
+            self._by_class = np.argsort(cls, kind="stable")
+            self._class_starts = np.searchsorted(cls[self._by_class], np.arange(len(classes)))
+            sub = _dense(self.sub)
+            stationary = np.zeros(len(label))
+            for c in range(len(classes)):
+                states = np.flatnonzero(rec & (label == classes[c]))
+                stationary[states] = _stationary(_sub(sub, states) if len(states) > 1 else None)
+            t = ~rec
+            absorb = np.zeros((int(t.sum()), len(classes)))
+            if t.any():
+                into = sub[np.flatnonzero(t)][:, np.flatnonzero(rec)]
+                into = into.toarray() if not isinstance(into, np.ndarray) else into
+                r = np.zeros((len(into), len(classes)))
+                np.add.at(r.T, cls, into.T)
+                absorb = _solve_many(self.block(), r)
+            self._limits = (absorb, stationary)
+        return self._limits
 
     def worst(self, q: float, cap: int | None = None) -> Settling:
         """The slowest single start state: N_q and the expected wobbles of the state that
@@ -294,6 +358,26 @@ def _sparse_first(m, v: np.ndarray, eps: float, rows: bool, idx, stop: int) -> t
             return done + int(hit[0]) + 1, block[hit[0]].copy()
         done += count
     return None, v.copy()
+
+
+def _stationary(m) -> np.ndarray:
+    """The stationary distribution of an irreducible chain m (None: a single state):
+    pi (I - m) = 0 with one equation replaced by sum(pi) = 1."""
+    if m is None:
+        return np.ones(1)
+    a = (np.eye(m.shape[0]) - (m if isinstance(m, np.ndarray) else m.toarray())).T
+    a[-1] = 1.0
+    b = np.zeros(m.shape[0])
+    b[-1] = 1.0
+    return np.linalg.solve(a, b)
+
+
+def _solve_many(qm, r: np.ndarray) -> np.ndarray:
+    """(I - Q)^-1 r for the columns of r."""
+    k = qm.shape[0]
+    if isinstance(qm, np.ndarray):
+        return np.linalg.solve(np.eye(k) - qm, r)
+    return np.asarray(spsolve((identity(k, format="csc") - qm).tocsc(), r)).reshape(k, -1)
 
 
 def _solve(qm) -> np.ndarray:

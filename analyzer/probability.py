@@ -181,6 +181,22 @@ class Wobbling:
             self.made[tilt] = (m, p, chain)
         return p
 
+    def chain_at(self, tilt: float) -> markov.Chain:
+        """The chain among the stable faces of the wobble at ``tilt`` (made if not yet)."""
+        self._make([tilt])
+        return self.made[tilt][2]
+
+    def choose_tilts(self, spectrum: Spectrum, hierarchy, actions) -> dict:
+        """{action: tilt} for ``actions``, by ``tilts``' rule (one tilt per action, whoever
+        asks first)."""
+        self._choose(spectrum, hierarchy, sorted(set(actions) - set(self.chosen)))
+        return {k: self.chosen[k] for k in actions}
+
+    def odds(self, actions, memo: dict) -> StrategyOdds:
+        """The odds of ``actions`` at the tilts chosen for them (``choose_tilts``), from
+        ``memo[()]``'s start (memo: prefix -> odds, shared between calls)."""
+        return self._odds(tuple(actions), self.chosen, memo)
+
     def tilts(self, spectrum: Spectrum, hierarchy, strategies) -> Spectrum:
         """The spectrum with the tilt of every action the ``strategies`` use chosen by
         ``spectrum.choose_tilt`` inside the interval the tilt rule works in
@@ -190,8 +206,7 @@ class Wobbling:
         ``ClassHierarchy``, or the dynamic model's ``WobbleGraphs``."""
         used = sorted({k for s in strategies for k in s.actions})
         # (The dynamic search's ranking may have chosen some already: one tilt per action.)
-        self._choose(spectrum, hierarchy, [k for k in used if k not in self.chosen])
-        return with_tilts(spectrum, {k: self.chosen[k] for k in used})
+        return with_tilts(spectrum, self.choose_tilts(spectrum, hierarchy, used))
 
     def _choose(self, spectrum: Spectrum, hierarchy, used: list) -> None:
         """``tilts``' choice for the actions ``used``, into ``self.chosen``."""
@@ -241,7 +256,7 @@ class Wobbling:
         chooses for it (one per action, whatever strategy uses it): what the dynamic
         planner weighs between equally short strategies (beliefs.py)."""
         actions = tuple(actions)
-        self._choose(spectrum, hierarchy, sorted(set(actions) - set(self.chosen)))
+        self.choose_tilts(spectrum, hierarchy, actions)
         start = _start(self.drop.probability, self.settle, initial)
         memo = self._memos.setdefault(start.tobytes(), {(): StrategyOdds(start=start, steps=())})
         return self._odds(actions, self.chosen, memo).expected_wobbles
@@ -531,11 +546,17 @@ def wobble_kernel(plan, tilt_deg: float) -> np.ndarray:
 def kernel_at(plan, tilt: float):
     """``wobble_kernel`` at ``tilt`` radians as the plan keeps it (dense, or CSR for a large
     part), from the plan's own wobbles where they are kept."""
+    wobbling = plan_wobbles(plan)
+    wobbling._make([tilt])
+    return wobbling.kernel(tilt)
+
+
+def plan_wobbles(plan) -> Wobbling:
+    """The plan's own wobbles (``WOBBLINGS``), made afresh and kept if it has none."""
     wobbling = WOBBLINGS.get(plan)
     if wobbling is None:
         wobbling = WOBBLINGS[plan] = plan_wobbling(plan)
-    wobbling._make([tilt])
-    return wobbling.kernel(tilt)
+    return wobbling
 
 
 def plan_wobbling(plan) -> Wobbling:

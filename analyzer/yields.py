@@ -1,0 +1,220 @@
+"""The most parts a strategy can leave in each pose: the best yields (docs/theory.md,
+"Best yields").
+
+A pose the planner cannot force (no strategy leaves the part in it for certain) is still
+where a designer may want the part, with the parts that end elsewhere sent round again.
+Its question is then how often: the *best yield* of a pose is the largest probability, over
+the strategies the feeder can perform (at most ``max_wobbles`` steps, each a performable
+action at the tilt the plan's one rule chooses for it, ``Wobbling.tilts``, and each settling
+within ``max_repetitions`` wobbles from every face at q), that a part arriving with the
+plan's start distribution ends in the pose once every step has settled.  A settled step is
+its chain's limit (``markov.Chain.limit``: the mass sent into each closed class, spread by
+the class's stationary distribution), so a strategy's settled yield is exact in the model;
+its repetitions, expected wobbles and the yield after those repetitions are the same odds
+every reported strategy has (``Wobbling.odds``).
+
+The search is exact: breadth first over the action sequences, shorter first, with a branch
+and bound.  The bound of a sequence with r steps left is its distribution times V_r, the
+best yield from each face when the next action may be chosen knowing the face (V_0 the
+pose's indicator, V_r = max(V_{r-1}, max_k A_k V_{r-1}), A_k the limit of action k): no
+fixed sequence does better.  Repeating an action is never searched (a settled step's limit
+is idempotent).  Ranking: the largest settled yield (to 1e-9), then the fewest steps, then
+the fewest expected wobbles, then the lowest action ids; a pose the planner forces keeps
+the planner's strategy (``Poses.orientable``) where the feeder can perform it and no other
+does better.  A pose that does best as dropped (no step) is left out of the answer, unless
+forced; a declared target is searched as one more pose, the union of its faces.  Past
+``MAX_ACTIONS`` performable actions no search is made; past ``MAX_SEQUENCES`` sequences it
+stops and says its answers are the best found, not proven best.  Face ids as in
+``hull.py``; radians inside.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .feeder import Feeder
+from .probability import StrategyOdds, Wobbling, plan_wobbles
+
+#: Performable actions the search takes; a part with more gets no search (its note says so).
+MAX_ACTIONS = 40
+#: Sequences the search may look at for one part before it stops with the best found.
+MAX_SEQUENCES = 100_000
+#: Settled yields this close are equal (then the fewest steps, then expected wobbles decide).
+TOL = 1e-9
+#: Equally good sequences kept per pose for the expected wobbles to decide between.
+TIES = 8
+
+
+@dataclass(frozen=True, eq=False)
+class BestYield:
+    """One pose's best strategy.
+
+    pose, faces: the pose and its faces (pose None: a declared target's faces).
+    actions:     the strategy (() when no strategy beats letting the part lie as dropped).
+    settled:     the probability of ending in the pose once every step has settled.
+    odds:        the strategy's odds with each step repeated N_q times (its repetitions,
+                 expected wobbles, the distribution after it; ``odds.yield_on(faces)``).
+    forced:      the planner forces the pose (``Poses.orientable``) or reaches the target;
+                 its strategy is the one given unless the feeder cannot perform it or
+                 another does better in the odds (a kernel that parts ways with the
+                 planner's graph: the document's ``kernel_check``).
+    proven:      no other strategy within the feeder's limits does better (the search
+                 finished).
+    """
+
+    pose: int | None
+    faces: tuple
+    actions: tuple
+    settled: float
+    odds: StrategyOdds
+    forced: bool
+    proven: bool
+
+
+@dataclass(frozen=True)
+class BestYields:
+    """Per pose (in pose order) its best yield, for the poses a strategy brings the part to
+    more often than it lies there as dropped and those the planner forces (any other does
+    best as dropped: its drop probability); ``actions``: the actions searched (after the
+    feeder's limits); ``note``: why no search was made or why it is not proven ('' if it
+    was made and finished); ``feeder``: the limits searched within; ``target``: the
+    declared target's best yield (its ``pose`` None), or None."""
+
+    poses: tuple
+    actions: tuple
+    feeder: Feeder
+    note: str = ""
+    target: BestYield | None = None
+
+
+def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, feeder, forced: dict,
+           target=None) -> BestYields:
+    """The best yield of every pose (``poses.members``), and of a declared target's faces
+    ``target`` (its ``TargetResult``, or None), for parts arriving with ``start`` (n,).
+    ``spectrum``, ``hierarchy``: the plan's (``Wobbling.tilts``' arguments); ``forced``:
+    {pose: Strategy} the planner forces."""
+    performable = [k for k in range(1, len(spectrum.window_lo))
+                   if feeder.can_perform(spectrum.window_lo[k], spectrum.window_hi[k])]
+    if len(performable) > MAX_ACTIONS:
+        return BestYields(poses=(), actions=(), feeder=feeder,
+                          note=f"not searched: {len(performable)} performable actions, more than {MAX_ACTIONS}")
+    mine = dict(forced)
+    if target is not None and target.faces and target.strategy is not None:
+        mine[None] = target.strategy
+    wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
+    q, cap = feeder.settle_probability, feeder.max_repetitions
+    chains = {}
+    for k in performable:
+        chain = wobbling.chain_at(wobbling.chosen[k])
+        reps = chain.worst_repetitions(q, cap=cap + 1)
+        if reps is not None and reps <= cap:
+            chains[k] = chain
+    wanted = list(enumerate(poses.members)) + ([(None, target.faces)] if target is not None and target.faces else [])
+    found, proven = _search(chains, start, [faces for _, faces in wanted], feeder.max_wobbles)
+    memo = {(): StrategyOdds(start=start, steps=())}
+    out = []
+    for (p, faces), ties in zip(wanted, found):
+        faces = tuple(faces)
+        settled = lambda a: float(_settle(wobbling, a, start)[list(faces)].sum())
+        actions = min(ties, key=lambda a: (len(a), round(wobbling.odds(a, memo).expected_wobbles, 9), a))
+        # The planner's own strategy wherever the feeder can perform it and it does as well:
+        # one strategy per forced pose (or reached target).
+        own = mine.get(p)
+        if own is not None and own.feasible and settled(tuple(own.actions)) >= settled(actions) - TOL:
+            actions = tuple(own.actions)
+        if actions or p in mine or p is None:  # (a pose that does best as dropped is left out)
+            out.append(BestYield(pose=p, faces=faces, actions=actions, settled=settled(actions),
+                                 odds=wobbling.odds(actions, memo), forced=p in mine, proven=proven))
+    note = "" if proven else f"stopped after {MAX_SEQUENCES} sequences: the best found, not proven best"
+    has_target = target is not None and bool(target.faces)
+    return BestYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(sorted(chains)), feeder=feeder,
+                      note=note, target=out[-1] if has_target else None)
+
+
+def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray:
+    """The distribution after ``actions``, each step settled (its chain's limit)."""
+    d = start
+    for k in actions:
+        d = wobbling.chain_at(wobbling.chosen[k]).limit(d)
+    return d
+
+
+def _search(chains: dict, start: np.ndarray, targets: list, max_steps: int) -> tuple:
+    """(per target, the equally best sequences (at most TIES, in the order fewest steps,
+    then lowest ids); whether the search finished) over sequences of at most ``max_steps``
+    of the actions ``chains`` ({action: markov.Chain}), from ``start``."""
+    n = len(start)
+    goal = np.zeros((n, len(targets)))
+    for j, faces in enumerate(targets):
+        goal[list(faces), j] = 1.0
+    actions = sorted(chains)
+    # bounds[r]: (n, targets) the best yield from each face with r steps left, the next
+    # action chosen knowing the face: no fixed sequence beats it.
+    bounds = [goal]
+    for _ in range(max_steps):
+        best = bounds[-1].copy()
+        for k in actions:
+            np.maximum(best, chains[k].limit_values(bounds[-1]), out=best)
+        bounds.append(best)
+    best = np.full(len(targets), -1.0)
+    ties: list = [[] for _ in targets]
+    seqs, dists = [()], np.asarray(start, dtype=np.float64)[None, :]
+    looked = 0
+    for depth in range(max_steps + 1):
+        if not seqs:
+            break
+        _record(seqs, dists @ goal, best, ties)
+        if depth == max_steps:
+            break
+        left = max_steps - depth
+        # (The best has grown since these were kept: those none of whose continuations can
+        # do better go now.)
+        keep = _open(dists @ bounds[left], best, ties)
+        seqs, dists = [s for s, k in zip(seqs, keep) if k], dists[keep]
+        children = []
+        for k in actions:
+            rows = [i for i, s in enumerate(seqs) if not s or s[-1] != k]  # (a settled step's limit is idempotent)
+            looked += len(rows)
+            if looked > MAX_SEQUENCES:
+                return ties, False
+            if not rows:
+                continue
+            after = chains[k].limit(dists[rows])
+            hopeful = _open(after @ bounds[left - 1], best, ties)
+            children += [(seqs[i] + (k,), after[j]) for j, i in enumerate(rows) if hopeful[j]]
+        children.sort(key=lambda c: c[0])  # (fewest steps, then lowest ids: the ties' order)
+        seqs = [c[0] for c in children]
+        dists = np.array([c[1] for c in children]).reshape(len(children), n)
+    return ties, True
+
+
+def _record(seqs: list, y: np.ndarray, best: np.ndarray, ties: list) -> None:
+    """Take the yields ``y`` (len(seqs), targets) of one level's sequences (in order) into
+    each target's best and ties: a level's largest yield beyond the best found starts the
+    ties afresh, and the sequences within TOL of the best join them while there is room."""
+    for j in range(y.shape[1]):
+        col = y[:, j]
+        top = col.max()
+        if top > best[j] + TOL:
+            best[j], ties[j] = top, []
+        if len(ties[j]) < TIES and top >= best[j] - TOL:
+            ties[j] += [seqs[i] for i in np.flatnonzero(col >= best[j] - TOL)[:TIES - len(ties[j])]]
+
+
+def _open(bound: np.ndarray, best: np.ndarray, ties: list) -> np.ndarray:
+    """Per sequence (the rows of ``bound``, (m, targets): the most its continuations can
+    reach), whether it may still beat some target's best found, or tie it while that
+    target's ties are not all kept."""
+    room = np.array([len(t) < TIES for t in ties])
+    return ((bound > best + TOL) | ((bound >= best - TOL) & room)).any(axis=1)
+
+
+def best_yields(plan) -> BestYields | None:
+    """The best yield of every pose of a ``PartPlan`` (``search``), from its own wobbles where
+    they are kept (None for a plan without probabilities)."""
+    if plan.probabilities is None:
+        return None
+    hierarchy = plan.hierarchy if plan.wobbles is None else plan.wobbles
+    return search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
+                  plan.feeder, dict(plan.poses.orientable), plan.target)
