@@ -10,7 +10,7 @@ import numpy as np
 
 from .drop import DROP_MODEL
 from .feeder import Feeder
-from .probability import PartProbabilities
+from .probability import PartProbabilities, StrategyOdds
 
 
 def _p(x: float) -> float:
@@ -87,17 +87,46 @@ def strategy_fields(probs: PartProbabilities | None, actions, faces, feeder: Fee
     expected wobbles, and the cycle time in seconds per part."""
     if probs is None:
         return {"steps": None, "yield": None, "repetitions": None, "expected_wobbles": None, "cycle_s": None}
-    o = probs.odds(actions)
+    return odds_fields(probs.odds(actions), faces, feeder)
+
+
+def odds_fields(o: StrategyOdds, faces, feeder: Feeder, distributions: bool = True) -> dict:
+    """``strategy_fields`` of the odds ``o`` (without the steps' distributions unless
+    ``distributions``)."""
     reps = o.repetitions
     return {
         "steps": [{"tilt_deg": round(math.degrees(s.tilt), 9) + 0.0, "repetitions": s.repetitions,
-                   "expected_wobbles": round(s.expected_wobbles, 6) + 0.0, "distribution": _distribution(s.distribution)}
+                   "expected_wobbles": round(s.expected_wobbles, 6) + 0.0,
+                   **({"distribution": _distribution(s.distribution)} if distributions else {})}
                   for s in o.steps],
         "yield": _p(o.yield_on(faces)),
         "repetitions": reps,
         "expected_wobbles": round(o.expected_wobbles, 6) + 0.0,
         "cycle_s": None if reps is None else round(reps * feeder.wobble_s, 6) + 0.0,
     }
+
+
+def best_yield_fields(best, spectrum, deg) -> dict | None:
+    """The document's ``best_yields`` (docs/catalog.md, "Best yields") of a
+    ``yields.BestYields`` (None: no probabilities): per pose, and for a declared target, its
+    best strategy with its steps' tilts and windows (from the plan's ``spectrum``), its
+    settled yield, the fields of every strategy's odds (without the steps' distributions: a
+    CAD part has dozens of poses) and the feeder's probability flags; ``deg`` rounds degrees
+    as the document does."""
+    if best is None:
+        return None
+    feeder = best.feeder
+
+    def entry(b) -> dict:
+        return {"faces": list(b.faces), "strategy": list(b.actions), "length": len(b.actions),
+                "tilts_deg": [deg(s.tilt) for s in b.odds.steps],
+                "windows_deg": [[deg(spectrum.window_lo[k]), deg(spectrum.window_hi[k])] for k in b.actions],
+                "settled_yield": _p(b.settled), **odds_fields(b.odds, b.faces, feeder, distributions=False),
+                "forced": b.forced, "proven": b.proven,
+                "flags": [code for code, _ in feeder.settle_problems(b.odds.repetitions, b.odds.yield_on(b.faces))]}
+    return {"actions_searched": list(best.actions), "note": best.note,
+            "poses": [{"pose": b.pose, **entry(b)} for b in best.poses],
+            "target": None if best.target is None else entry(best.target)}
 
 
 def _distribution(p: np.ndarray) -> list:

@@ -24,12 +24,13 @@ from .advice import advice
 from .analyze import PartPlan
 from .flags import part_flags, part_notices
 from .margins import Event, StrategyMargin
-from .probability_fields import document_fields, face_fields, face_columns, pose_drop, strategy_fields
+from .probability_fields import best_yield_fields, document_fields, face_fields, face_columns, pose_drop, strategy_fields
 from .recommend import recommended
 from .strategy import Strategy
 from .table_speed import table_speed
 from .symmetry import rotation_axes
 from .vectors import unique_rows
+from .yields import best_yields
 
 SCHEMA_VERSION = 1
 #: Parts with more hull faces get the columns instead of the record lists (docs/catalog.md).
@@ -208,6 +209,7 @@ def plan_to_dict(plan: PartPlan, part: str | None = None, full_lists: bool | Non
     if plan.wobbles is not None:
         doc.update(_dynamic(plan))
     doc.update((k, v) for k, v in judged(plan).items() if k not in doc)
+    doc["best_yields"] = best_yield_fields(best_yields(plan), sp, _deg)
     if advise:
         doc["advice"] = advice(plan, doc, judged)
     return doc

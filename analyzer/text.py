@@ -95,6 +95,53 @@ def _vector(v) -> str:
     return "(" + ", ".join(f"{x:.3f}" for x in v) + ")"
 
 
+#: Poses ``best_yield_lines`` shows (the highest yields).
+BEST_YIELDS_SHOWN = 5
+
+
+def best_yield_lines(doc: dict) -> list:
+    """The best yield of every pose the planner cannot force, and of a declared target it
+    cannot reach (yields.py): how often the best strategy within the feeder's limits leaves
+    the part there, against lying as dropped."""
+    best = doc.get("best_yields")
+    if best is None:
+        return []
+    if not best["poses"]:
+        return [f"Best yields per pose: {best['note']}"] if best["note"] else []
+    start = dict(doc["start_distribution"])
+
+    def how(b) -> str:
+        dropped = sum(start.get(f, 0.0) for f in b["faces"])
+        # (A forced pose listed here: the planner's strategy is beyond the feeder or does worse in the odds.)
+        forced = "; the planner's strategy forcing it is above" if b["forced"] else ""
+        if not b["strategy"]:
+            return f"{_percent(b['settled_yield'])}, as dropped: no wobble within the feeder's limits does better{forced}"
+        return (f"{_percent(b['settled_yield'])} with {_wobbles(len(b['strategy']))} at "
+                + ", ".join(f"{t:.2f}°" for t in b["tilts_deg"])
+                + f" ({_repetitions(b['repetitions'])}, {_percent(b['yield'])} of parts there after them), "
+                f"against {_percent(dropped)} as dropped" + ("" if b["proven"] else "; best found") + forced)
+    rows = []
+    target = best.get("target")
+    if target is not None and not (target["forced"] and target["settled_yield"] >= 1 - 1e-9):
+        rows.append(f"  the target ({faces_text(target['faces'])}): {how(target)}")
+    shown = [b for b in best["poses"] if not (b["forced"] and b["settled_yield"] >= 1 - 1e-9)]
+    # (A pose forced for certain is listed with the poses the part can be forced into.)  The
+    # highest yields first, a few of them: a CAD part may have dozens of poses.
+    shown.sort(key=lambda b: (-b["settled_yield"], b["pose"]))
+    for b in shown[:BEST_YIELDS_SHOWN]:
+        rows.append(f"  pose {b['pose']} ({faces_text(b['faces'])}): {how(b)}")
+    if not rows:
+        return []
+    more = len(shown) - min(len(shown), BEST_YIELDS_SHOWN)
+    rest = len(doc.get("poses", ())) - len(best["poses"])
+    return ["Best yields where no strategy is certain (each step repeated until settled, within the "
+            "feeder's limits):",
+            *rows] + ([f"  … and {more} more pose{'s' if more > 1 else ''} (--json: best_yields)"] if more else []) \
+        + ([f"  (no strategy brings the part to the other {rest} pose{'s' if rest > 1 else ''} more often than it "
+            "lies there as dropped)"] if rest > 0 else []) \
+        + ([f"  ({best['note']})"] if best["note"] else [])
+
+
 def margin_lines(doc: dict, entry: dict) -> list:
     """How far the centre of mass may be off before the strategy ``entry`` stops working
     (margins.py): its COM margins, the limiting event, the worst direction and, per step,
@@ -219,6 +266,7 @@ def answer(doc: dict, name: str) -> list:
                     for s in doc["orientable_poses"]]
         else:
             out.append("No single pose can be forced.")
+    out += best_yield_lines(doc)
     orientable = doc["orientable_faces"]
     if orientable:
         out.append("Faces the part can be forced onto, one at a time:")

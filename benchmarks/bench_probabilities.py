@@ -4,7 +4,9 @@ best of a few runs of analyze_part(path), the part of it spent in the probabilit
 (``probability.Wobbling``: building it, choosing the tilts, the odds; timed inside the same
 runs, so both see the same machine load), and their ratio against the rest (the planner as
 it was: the target is at most 0.5), with the block's own split (drop model, wobble kernels,
-Markov chains, kernel check).  Times are CPU seconds of this process.
+Markov chains, kernel check), and what the document's best yields (``yields.best_yields``,
+not part of analyze_part: the tilts of every performable action and the search) cost after
+it.  Times are CPU seconds of this process.
 
     python benchmarks/bench_probabilities.py [--quick] [--repeat N]
 """
@@ -27,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import SHARED, generated_meshes  # noqa: E402
 
 import analyzer.probability as probability  # noqa: E402
-from analyzer import analyze_part  # noqa: E402
+from analyzer import analyze_part, best_yields  # noqa: E402
 
 PARTS = ("drop", "kernel_of", "moves", "settling", "worst", "kernel_check")
 
@@ -82,7 +84,7 @@ def main(argv=None) -> None:
           f"{os.getloadavg()[0]:.1f}, Python {platform.python_version()}, numpy {np.__version__}")
     timer = Timer()
     head = (f"{'file':24s} {'tri':>7s} {'n':>5s} {'rest':>5s} {'total s':>8s} {'prob s':>7s} {'ratio':>6s} "
-            f"{'<=0.5':>5s} | {'drop':>6s} {'moves':>6s} {'chains':>6s} {'check':>6s}  kernels")
+            f"{'<=0.5':>5s} | {'drop':>6s} {'moves':>6s} {'chains':>6s} {'check':>6s}  kernels | {'yields s':>8s}")
     with tempfile.TemporaryDirectory() as tmp:
         paths = generated_meshes(Path(tmp), args.quick)
         paths += sorted(p for p in SHARED.iterdir() if p.suffix.lower() in (".stl", ".obj") and p.stat().st_size > 0)
@@ -101,9 +103,13 @@ def main(argv=None) -> None:
             ratios.append(ratio)
             chains = split.get("settling", 0.0) + split.get("worst", 0.0)
             kernels = len(plan.probabilities.tilts) if plan.probabilities else 0
+            t = time.process_time()
+            best_yields(plan)  # (the plan's own wobbles, as the document's)
+            search = time.process_time() - t
             print(f"{path.name:24s} {tri:7d} {plan.faces.n:5d} {int(plan.hierarchy.resting.sum()):5d} {total:8.4f} "
                   f"{block:7.4f} {ratio:6.2f} {'yes' if ratio <= 0.5 else 'NO':>5s} | {split.get('drop', 0):6.3f} "
-                  f"{split.get('moves_at', 0):6.3f} {chains:6.3f} {split.get('kernel_check', 0):6.3f}  {kernels} actions",
+                  f"{split.get('moves_at', 0):6.3f} {chains:6.3f} {split.get('kernel_check', 0):6.3f}  {kernels} actions"
+                  f" | {search:8.4f}",
                   flush=True)
         print(f"\nratio = probability block / the rest of analyze_part; target <= 0.5; "
               f"median {np.median(ratios):.2f}, max {max(ratios):.2f}")

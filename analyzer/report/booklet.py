@@ -21,7 +21,7 @@ from PIL import Image
 
 from ..advice import advice_lines
 from ..table_speed import ramp_words
-from ..text import disagreement_lines, margin_lines
+from ..text import best_yield_lines, disagreement_lines, margin_lines
 from .canvas import Canvas
 from .draw import plain
 from .model import PartView, RunView
@@ -357,6 +357,9 @@ def _robust_text(view: PartView) -> str:
         lines += ["", "What would fix it (each checked by planning the part again):"]
         for a in advice[:6]:
             lines += _wrapped(a, "  - ", "    ")
+    best_yields = best_yield_lines(doc)
+    if best_yields:
+        lines += ["", best_yields[0]] + [x for b in best_yields[1:] for x in _wrapped(b.strip(), "  - ", "    ")]
     sim = doc.get("simulation")
     if sim:
         lines += ["", "Simulated replay (MuJoCo):", *_wrapped(

@@ -13,7 +13,7 @@ from .. import __version__
 from ..advice import advice_lines
 from ..margins import percent
 from ..table_speed import ramp_words
-from ..text import disagreement_lines, margin_lines
+from ..text import best_yield_lines, disagreement_lines, margin_lines
 from .model import PartView, RunView
 from .numbers import deg, seconds, share, times, wobbles
 
@@ -165,12 +165,18 @@ def _diff(run: RunView, compare: dict | None) -> dict | None:
 
 def _poses(view: PartView) -> list:
     """The part's poses (poses.py: its resting faces up to its symmetry) for the page's
-    first table: faces, whether a strategy can force it, whether the recommended one ends in it."""
+    first table: faces, whether a strategy can force it, whether the recommended one ends in it,
+    and its best yield (yields.py; the drop share where lying as dropped does best)."""
     forced = {o["pose"]: o for o in view.doc.get("orientable_poses", [])}
     ends = set((view.best or {}).get("poses") or [])
+    best = view.doc.get("best_yields")
+    # (No search made, its note says why: no column.)
+    listed = {b["pose"]: b for b in best["poses"]} if best is not None and (best["poses"] or not best["note"]) else None
     return [{"id": p["id"], "faces": faces_text(p["faces"], 8), "area": p["area"], "forced": p["id"] in forced,
              "drop": p.get("drop_probability"),
-             "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends}
+             "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends,
+             "best": None if listed is None else listed[p["id"]]["settled_yield"] if p["id"] in listed
+             else p.get("drop_probability")}
             for p in view.doc.get("poses", [])]
 
 
@@ -260,6 +266,7 @@ def render_part(view: PartView, images: dict, figures: dict | None = None) -> st
         best = view.best or {}
         ctx.update(
             odds=_odds(view), advice=advice_lines(doc) if "advice" in doc else [],
+            best_yields=[line.strip() for line in best_yield_lines(doc)],
             margin=margin_lines(doc, best) if view.margin is not None and not doc.get("planar") else [],
             planar_margin=view.margin if doc.get("planar") else None,
             feasible=best.get("feasible", True), tolerance=doc.get("com_tolerance"),
