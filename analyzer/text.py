@@ -107,7 +107,7 @@ def best_yield_lines(doc: dict) -> list:
     if best is None:
         return []
     if not best["poses"]:
-        return [f"Best yields per pose: {best['note']}"] if best["note"] else []
+        return [f"Best yields: {best['note']}"] if best["note"] else []
     start = dict(doc["start_distribution"])
 
     def how(b) -> str:
@@ -137,8 +137,8 @@ def best_yield_lines(doc: dict) -> list:
     return ["Best yields where no strategy is certain (each step repeated until settled, within the "
             "feeder's limits):",
             *rows] + ([f"  … and {more} more pose{'s' if more > 1 else ''} (--json: best_yields)"] if more else []) \
-        + ([f"  (no strategy brings the part to the other {rest} pose{'s' if rest > 1 else ''} more often than it "
-            "lies there as dropped)"] if rest > 0 else []) \
+        + ([f"  (no strategy brings the part to the other {f'{rest} poses' if rest > 1 else 'pose'} more often "
+            "than it lies there as dropped)"] if rest > 0 else []) \
         + ([f"  ({best['note']})"] if best["note"] else [])
 
 

@@ -210,11 +210,21 @@ def _open(bound: np.ndarray, best: np.ndarray, ties: list) -> np.ndarray:
     return ((bound > best + TOL) | ((bound >= best - TOL) & room)).any(axis=1)
 
 
-def best_yields(plan) -> BestYields | None:
+#: Why a quasi-static plan gets no best yields (``best_yields``).
+QUASI_STATIC_NOTE = ("only with --model dynamic (in MuJoCo the quasi-static models' best yields failed, the "
+                     "falls' momentum carrying the part on, and the dynamic model's held: validation/README.md)")
+
+
+def best_yields(plan, any_model: bool = False) -> BestYields | None:
     """The best yield of every pose of a ``PartPlan`` (``search``), from its own wobbles where
-    they are kept (None for a plan without probabilities)."""
+    they are kept (None for a plan without probabilities).  Only the dynamic model's plans
+    are searched unless ``any_model``: the quasi-static models' best yields are exact in
+    their model, but the strategies that maximise them count on steps whose falls carry a
+    real part on (``QUASI_STATIC_NOTE``)."""
     if plan.probabilities is None:
         return None
+    if plan.wobbles is None and not any_model:
+        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=QUASI_STATIC_NOTE)
     hierarchy = plan.hierarchy if plan.wobbles is None else plan.wobbles
     return search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
                   plan.feeder, dict(plan.poses.orientable), plan.target)

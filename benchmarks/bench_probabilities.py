@@ -4,9 +4,9 @@ best of a few runs of analyze_part(path), the part of it spent in the probabilit
 (``probability.Wobbling``: building it, choosing the tilts, the odds; timed inside the same
 runs, so both see the same machine load), and their ratio against the rest (the planner as
 it was: the target is at most 0.5), with the block's own split (drop model, wobble kernels,
-Markov chains, kernel check), and what the document's best yields (``yields.best_yields``,
-not part of analyze_part: the tilts of every performable action and the search) cost after
-it.  Times are CPU seconds of this process.
+Markov chains, kernel check), and what the best yields' search (``yields.best_yields``, not
+part of analyze_part: the tilts of every performable action and the search; the document
+makes it for dynamic-model plans only) costs after it on the same plan.  Times are CPU seconds of this process.
 
     python benchmarks/bench_probabilities.py [--quick] [--repeat N]
 """
@@ -104,7 +104,7 @@ def main(argv=None) -> None:
             chains = split.get("settling", 0.0) + split.get("worst", 0.0)
             kernels = len(plan.probabilities.tilts) if plan.probabilities else 0
             t = time.process_time()
-            best_yields(plan)  # (the plan's own wobbles, as the document's)
+            best_yields(plan, any_model=True)  # (the plan's own wobbles; the document searches dynamic plans only)
             search = time.process_time() - t
             print(f"{path.name:24s} {tri:7d} {plan.faces.n:5d} {int(plan.hierarchy.resting.sum()):5d} {total:8.4f} "
                   f"{block:7.4f} {ratio:6.2f} {'yes' if ratio <= 0.5 else 'NO':>5s} | {split.get('drop', 0):6.3f} "

@@ -45,8 +45,8 @@ def test_answer_leads_and_tables_only_with_verbose(capsys, coin_stl):
     assert rec == 8 and lines[rec].startswith("Recommended: 1 wobble leaving the part in pose 0, on face 0")
     assert "tilt the table to 73.34°" in lines[rec + 1] and "and wobble 19 times" in lines[rec + 1]
     assert lines[rec + 2].startswith("  ends on face 0 in 99.9")  # the yield and cycle time (probability.py)
-    # (The best yields of the two poses not forced add 3 lines: text.best_yield_lines.)
-    assert "Transition angles" not in out and len(lines) < 30
+    # (The best yields add a line: the physical model's answer is to plan with the dynamic one.)
+    assert "Transition angles" not in out and len(lines) < 28
     code, verbose, _ = run(capsys, "plan", coin_stl, "--com", "0,0,-0.05", "--com-tolerance", "0", "--verbose")
     assert verbose.startswith(out.split("\n(--verbose")[0]) and "Transition angles" in verbose
     assert "face    2 -> face 3    7.500" in verbose  # ids written as faces, never bare numbers

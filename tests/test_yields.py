@@ -18,6 +18,7 @@ from analyzer import PlanParams, analyze_part, text, yields
 from analyzer.feeder import Feeder
 from analyzer.markov import Chain
 from analyzer.probability import StrategyOdds, plan_wobbles
+from analyzer import serialize
 from analyzer.serialize import plan_to_dict
 from analyzer.shapes import random_polytope
 from analyzer.text import best_yield_lines
@@ -30,7 +31,15 @@ PARTS = [DEMO / "brackets" / "l_bracket.stl", MESHES / "angle_block.STL", MESHES
 
 
 def _best(plan):
-    return yields.best_yields(plan)
+    """The search on any model's plan (the document's is the dynamic model's only: the
+    search itself does not depend on the kernel's model)."""
+    return yields.best_yields(plan, any_model=True)
+
+
+@pytest.fixture
+def any_model(monkeypatch):
+    """Documents with the best yields of quasi-static plans too."""
+    monkeypatch.setattr(serialize, "best_yields", _best)
 
 
 def _settled(plan, actions):
@@ -210,7 +219,7 @@ def test_monte_carlo_of_the_best_strategies(path, model):
 
 # ------------------------------------------------------------------ the document
 def test_document_fields_and_text():
-    plan = analyze_part(MESHES / "angle_block.STL")
+    plan = analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"))
     doc = plan_to_dict(plan, "angle_block")
     by = doc["best_yields"]
     assert by["actions_searched"] == list(_best(plan).actions)
@@ -231,7 +240,7 @@ def test_document_fields_and_text():
 
 def test_document_is_the_same_from_a_plan_without_its_wobbles():
     # A plan from the cache has no kept wobbles: they are made afresh, with the same tilts.
-    plan = analyze_part(DEMO / "misc" / "pebble.stl")
+    plan = analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic"))
     again = pickle.loads(pickle.dumps(plan))
     assert json.dumps(plan_to_dict(plan, "p")["best_yields"]) == json.dumps(plan_to_dict(again, "p")["best_yields"])
 
@@ -250,13 +259,14 @@ def test_odds_of_a_best_strategy_are_those_of_a_reported_one():
     assert w.odds((), memo).final is plan.probabilities.start
 
 
-def test_text_stays_short_on_a_part_with_many_poses():
+def test_text_stays_short_on_a_part_with_many_poses(any_model):
     # fuze.obj: 39 poses.  The highest yields are shown, a few of them, and the rest counted.
     plan = analyze_part(MESHES / "fuze.obj")
     doc = plan_to_dict(plan, "fuze")
     lines = best_yield_lines(doc)
     shown = [b for b in doc["best_yields"]["poses"] if not (b["forced"] and b["settled_yield"] >= 1 - 1e-9)]
     assert len(shown) > text.BEST_YIELDS_SHOWN
+    # The header, the shown poses, the count of the others, the poses left out.
     assert len(lines) == 1 + text.BEST_YIELDS_SHOWN + 2
     assert lines[-2].strip().startswith(f"… and {len(shown) - text.BEST_YIELDS_SHOWN} more poses")
     rest = len(doc["poses"]) - len(doc["best_yields"]["poses"])
@@ -265,7 +275,7 @@ def test_text_stays_short_on_a_part_with_many_poses():
     assert [f"{100 * y:.4g} %" in line for y, line in zip(top, lines[1:])] == [True] * len(top)
 
 
-def test_a_target_no_strategy_reaches_gets_its_best_yield():
+def test_a_target_no_strategy_reaches_gets_its_best_yield(any_model):
     plan = analyze_part(MESHES / "angle_block.STL", target="4,5")
     assert plan.target.strategy is None  # (else the planner's strategy would stand)
     best = _best(plan)
@@ -281,4 +291,16 @@ def test_a_target_no_strategy_reaches_gets_its_best_yield():
     doc = plan_to_dict(plan, "angle_block")
     assert doc["best_yields"]["target"]["faces"] == [4, 5]
     assert any(line.startswith("  the target (faces {4, 5}): ") for line in best_yield_lines(doc))
+
     assert plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")["best_yields"]["target"] is None
+
+
+def test_quasi_static_plans_say_to_plan_with_the_dynamic_model():
+    # MuJoCo broke the quasi-static models' best strategies (validation/README.md): the
+    # document says so instead of giving them.
+    doc = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
+    assert doc["best_yields"] == {"actions_searched": [], "note": yields.QUASI_STATIC_NOTE, "poses": [],
+                                  "target": None}
+    assert best_yield_lines(doc) == [f"Best yields: {yields.QUASI_STATIC_NOTE}"]
+    dynamic = plan_to_dict(analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic")), "l")
+    assert dynamic["best_yields"]["note"] == "" and dynamic["best_yields"]["poses"]
