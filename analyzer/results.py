@@ -24,12 +24,14 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "shortest_len", "min_window_deg", "max_tilt_deg", "best_faces", "flags", "error",
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
-                   "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s")
+                   "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
+                   "best_yield_pose", "best_yield")
 #: summary.csv columns holding numbers (empty for failed parts).
 INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
-               "orientable_poses", "symmetry_order", "n_advice", "repetitions")
+               "orientable_poses", "symmetry_order", "n_advice", "repetitions", "best_yield_pose")
 FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
-                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s")
+                 "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
+                 "best_yield")
 
 
 def json_path(part_id: str) -> str:
@@ -85,6 +87,11 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
                 row["min_ramp_s"] = doc["table_speed"]["min_ramp_s"]
         if "advice" in doc:
             row.update(n_advice=len(doc["advice"]))
+        # The highest best yield among the poses the planner does not force (yields.py).
+        free = [b for b in (doc.get("best_yields") or {}).get("poses", ()) if not b["forced"]]
+        if free:
+            top = max(free, key=lambda b: (b["settled_yield"], -b["pose"]))
+            row.update(best_yield_pose=top["pose"], best_yield=top["settled_yield"])
     return row
 
 

@@ -304,3 +304,18 @@ def test_quasi_static_plans_say_to_plan_with_the_dynamic_model():
     assert best_yield_lines(doc) == [f"Best yields: {yields.QUASI_STATIC_NOTE}"]
     dynamic = plan_to_dict(analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic")), "l")
     assert dynamic["best_yields"]["note"] == "" and dynamic["best_yields"]["poses"]
+
+
+def test_summary_columns_give_the_highest_best_yield_of_a_pose_not_forced():
+    from analyzer.catalog import PartSpec
+    from analyzer.results import part_document, summary_row
+
+    spec = PartSpec(id="a", file="a.stl")
+    plan = analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"))
+    doc = part_document(spec, "0" * 64, {"status": "ok", "doc": plan_to_dict(plan, "a")})
+    row = summary_row(doc, cached=False, seconds=0.0)
+    free = [b for b in _best(plan).poses if not b.forced]
+    top = max(free, key=lambda b: b.settled)
+    assert row["best_yield_pose"] == top.pose and row["best_yield"] == pytest.approx(top.settled, abs=1e-9)
+    physical = part_document(spec, "0" * 64, {"status": "ok", "doc": plan_to_dict(analyze_part(MESHES / "angle_block.STL"))})
+    assert summary_row(physical, cached=False, seconds=0.0)["best_yield"] is None
