@@ -184,9 +184,17 @@ def cmd_simulate(args) -> int:
     mesh = load_mesh(args.part)
     plan = analyze_part(mesh, com=args.com, params=params_from_args(args), target=target,
                         feeder=feeder_from_args(args, Feeder()))
-    wobbles = run.plan_repetitions(plan) if args.wobbles == "plan" else args.wobbles
+    schedule = repetitions = None
+    if args.pose is not None:  # a pose's best-yield strategy instead of the recommended one
+        if args.scan:
+            raise AnalyzerError("--scan scans the recommended strategy's windows; it does not go with --pose")
+        schedule, repetitions = run.best_yield_schedule(plan, args.pose)
+    if args.wobbles == "plan":
+        wobbles = run.plan_repetitions(plan) if repetitions is None else repetitions
+    else:
+        wobbles = args.wobbles
     result = run.simulate_plan(plan, mesh, str(args.part), wobbles=wobbles, drops=args.drops, seed=args.seed,
-                               gif=args.gif, ramp_s=args.ramp)
+                               gif=args.gif, ramp_s=args.ramp, schedule=schedule)
     if result is None:
         raise AnalyzerError(f"{args.part}: the plan has no strategy to replay")
     scan = run.scan_tilts(plan, mesh, str(args.part), args.scan, wobbles=wobbles, drops=args.drops,
@@ -412,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds of each tilt ramp of the simulated table, the part scaled to 1 m across (default: "
                         "the simulator's 2, or for --model dynamic the speed its plans are valid for, "
                         f"{MIN_RAMP_T0:.3g} natural times sqrt(size/g))")
+    m.add_argument("--pose", type=int, metavar="P",
+                   help="replay pose P's best-yield strategy (--model dynamic; the document's best_yields) instead "
+                        "of the recommended one: how often the part ends in pose P")
     m.add_argument("--scan", type=_count("--scan"), metavar="N",
                    help="also replay each step at N tilts across its window (N replays per step): "
                         "where in the window the plan holds on the simulated table")

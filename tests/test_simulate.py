@@ -374,3 +374,24 @@ def test_scan_grid_stays_inside_the_window():
     assert scan_grid((r(70), r(90)), 2, r(80)) == pytest.approx([r(72.5), r(77.5)])  # cut at the feeder's 80
     steep = scan_grid((r(86.16), r(86.45)), 3, r(80))
     assert all(r(86.16) < t < r(86.45) for t in steep) and steep == sorted(steep)
+
+
+def test_cli_simulate_replays_a_poses_best_yield_strategy(capsys):
+    """--pose P replays the pose's best-yield strategy (yields.py), at its tilts and, with
+    --wobbles plan, its repetitions, promising the pose's faces; the model's odds beside."""
+    from analyzer import PlanParams, best_yields
+
+    path = DEMO / "brackets" / "l_bracket.stl"
+    plan = analyze_part(str(path), params=PlanParams(model="dynamic"))
+    entry = max((b for b in best_yields(plan).poses if not b.forced and b.actions), key=lambda b: b.settled)
+    assert main(["simulate", str(path), "--model", "dynamic", "--pose", str(entry.pose), "--drops", "2",
+                 "--wobbles", "plan", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["strategy"] == list(entry.actions) and doc["outcome"] == list(entry.faces)
+    assert doc["tilts_deg"] == pytest.approx([math.degrees(s.tilt) for s in entry.odds.steps], abs=1e-9)
+    assert doc["step_wobbles"] == [s.repetitions for s in entry.odds.steps]
+    for args, said in ((["--pose", str(entry.pose)], "only with --model dynamic"),
+                       (["--model", "dynamic", "--pose", "99"], "pose 99 does not exist"),
+                       (["--model", "dynamic", "--pose", str(entry.pose), "--scan", "2"], "does not go with --pose")):
+        assert main(["simulate", str(path), "--drops", "1", "--wobbles", "1", *args]) == 2
+        assert said in capsys.readouterr().err

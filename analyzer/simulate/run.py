@@ -18,7 +18,7 @@ from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
 from .replay import replay, replay_start
 from .results import ReplayResult, ScanRow
-from .schedule import recommended_schedule
+from .schedule import Schedule, best_yield_schedule, recommended_schedule
 
 
 def plan_settings(plan: PartPlan, settings: SimSettings = SETTINGS, ramp_s: float | None = None) -> SimSettings:
@@ -47,12 +47,14 @@ def plan_repetitions(plan: PartPlan) -> tuple:
 def simulate_plan(plan: PartPlan, mesh: trimesh.Trimesh | None, part: str, *, wobbles: int = 15,
                   drops: int | None = None, seed: int = 0,
                   settings: SimSettings = SETTINGS, time_limit_s: float | None = None,
-                  gif: str | Path | None = None, ramp_s: float | None = None) -> ReplayResult | None:
-    """Replay ``plan``'s recommended strategy (None if it has none).  ``time_limit_s``:
+                  gif: str | Path | None = None, ramp_s: float | None = None,
+                  schedule: Schedule | None = None) -> ReplayResult | None:
+    """Replay ``plan``'s recommended strategy (None if it has none), or ``schedule`` (e.g. a
+    pose's best-yield strategy, ``best_yield_schedule``).  ``time_limit_s``:
     no new start begins after this many seconds (the result says it is incomplete).
     ``gif``: also write an animation of one start with one wobble per step there.
     ``ramp_s``: seconds of each ramp (default: ``plan_settings``')."""
-    schedule = recommended_schedule(plan)
+    schedule = recommended_schedule(plan) if schedule is None else schedule
     if schedule is None:
         return None
     settings = plan_settings(plan, settings, ramp_s)

@@ -1,7 +1,8 @@
 """What a replay executes and what the plan promises.
 
 The replayed strategy is the recommended one (``recommend.py``, the one rule every flag,
-summary column and page uses; stored in the part document as ``recommended``).  For each of its steps the plan's model says which faces one
+summary column and page uses; stored in the part document as ``recommended``), or a pose's
+best-yield strategy (``best_yield_schedule``, yields.py).  For each of its steps the plan's model says which faces one
 wobble at that action may leave the part on: the resting faces reachable from its face in
 G_k (a wobble can chain transitions, and the flat table after it only adds G_0's).  A
 wobble that ends elsewhere is a transition outside the planner's model.  Faces are the
@@ -17,9 +18,11 @@ import numpy as np
 
 from ..analyze import PartPlan
 from ..classes import forward_projection
+from ..errors import AnalyzerError
 from ..serialize import judged
 from ..beliefs import BeliefPlanner
 from ..strategy import Planner
+from ..yields import QUASI_STATIC_NOTE, best_yields
 
 
 @dataclass(frozen=True)
@@ -105,3 +108,24 @@ def recommended_schedule(plan: PartPlan) -> Schedule | None:
     if entry is None:
         return None
     return Schedule(plan, entry["strategy"], entry["faces"])
+
+
+def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> tuple:
+    """(schedule, repetitions per step) of pose ``pose``'s best-yield strategy (yields.py),
+    each step at the tilt the search used, promising the pose's faces.  AnalyzerError when
+    the plan has no such strategy: a quasi-static plan (its best yields are not given, unless
+    ``any_model``: the validation's), or a pose that no strategy brings the part to more
+    often than it lies there as dropped."""
+    best = best_yields(plan, any_model)
+    if best is None or best.note == QUASI_STATIC_NOTE:
+        raise AnalyzerError("best yields: " + (QUASI_STATIC_NOTE if best is not None else "the plan has no probabilities"))
+    if not 0 <= pose < plan.poses.n:
+        raise AnalyzerError(f"pose {pose} does not exist (the part has {plan.poses.n} poses)")
+    entry = next((b for b in best.poses if b.pose == pose), None)
+    if entry is None or not entry.actions:
+        raise AnalyzerError(f"pose {pose}: no strategy within the feeder's limits brings the part there more often "
+                            "than it lies there as dropped; nothing to replay")
+    schedule = Schedule(plan, entry.actions, entry.faces)
+    for i, step in enumerate(entry.odds.steps):
+        schedule = schedule.with_tilt(i, step.tilt)
+    return schedule, tuple(step.repetitions for step in entry.odds.steps)
