@@ -106,7 +106,7 @@ def best_yield_lines(doc: dict) -> list:
     best = doc.get("best_yields")
     if best is None:
         return []
-    if not best["poses"]:
+    if not best["poses"] and best.get("target") is None:
         return [f"Best yields: {best['note']}"] if best["note"] else []
     start = dict(doc["start_distribution"])
 

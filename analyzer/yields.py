@@ -24,8 +24,10 @@ the planner's strategy (``Poses.orientable``) where the feeder can perform it an
 does better.  A pose that does best as dropped (no step) is left out of the answer, unless
 forced; a declared target is searched as one more pose, the union of its faces.  Past
 ``MAX_ACTIONS`` performable actions no search is made; past ``MAX_SEQUENCES`` sequences it
-stops and says its answers are the best found, not proven best.  Face ids as in
-``hull.py``; radians inside.
+stops and says its answers are the best found, not proven best.  ``search`` works with
+either model's kernel; ``best_yields`` gives the dynamic model's only, since the
+quasi-static models' best strategies failed in MuJoCo (``QUASI_STATIC_NOTE``).  Face ids as
+in ``hull.py``; radians inside.
 """
 from __future__ import annotations
 
@@ -116,7 +118,9 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
     out = []
     for (p, faces), ties in zip(wanted, found):
         faces = tuple(faces)
-        settled = lambda a: float(_settle(wobbling, a, start)[list(faces)].sum())
+
+        def settled(actions, faces=faces) -> float:
+            return float(_settle(wobbling, actions, start)[list(faces)].sum())
         actions = min(ties, key=lambda a: (len(a), round(wobbling.odds(a, memo).expected_wobbles, 9), a))
         # The planner's own strategy wherever the feeder can perform it and it does as well:
         # one strategy per forced pose (or reached target).
