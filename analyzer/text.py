@@ -112,8 +112,9 @@ def best_yield_lines(doc: dict) -> list:
 
     def how(b) -> str:
         dropped = sum(start.get(f, 0.0) for f in b["faces"])
-        # (A forced pose listed here: the planner's strategy is beyond the feeder or does worse in the odds.)
-        forced = "; the planner's strategy forcing it is above" if b["forced"] else ""
+        # (A forced pose listed here: the planner's strategy is beyond the feeder, or its odds
+        # fall short of certain where the kernel parts ways with the planner's graph.)
+        forced = "; the planner's graphs force it (the poses the part can be forced into)" if b["forced"] else ""
         if not b["strategy"]:
             return f"{_percent(b['settled_yield'])}, as dropped: no wobble within the feeder's limits does better{forced}"
         return (f"{_percent(b['settled_yield'])} with {_wobbles(len(b['strategy']))} at "
