@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import GeometryError
 from .feeder import Feeder
 from .probability import StrategyOdds, Wobbling, plan_wobbles
 
@@ -221,8 +222,8 @@ QUASI_STATIC_NOTE = ("only with --model dynamic (in MuJoCo the quasi-static mode
 
 def best_yields(plan, any_model: bool = False) -> BestYields | None:
     """The best yield of every pose of a ``PartPlan`` (``search``), from its own wobbles where
-    they are kept (None for a plan without probabilities).  Only the dynamic model's plans
-    are searched unless ``any_model``: the quasi-static models' best yields are exact in
+    they are kept (None for a plan without probabilities; a note of why for a kernel that
+    cannot be made).  Only the dynamic model's plans are searched unless ``any_model``: the quasi-static models' best yields are exact in
     their model, but the strategies that maximise them count on steps whose falls carry a
     real part on (``QUASI_STATIC_NOTE``)."""
     if plan.probabilities is None:
@@ -230,5 +231,8 @@ def best_yields(plan, any_model: bool = False) -> BestYields | None:
     if plan.wobbles is None and not any_model:
         return BestYields(poses=(), actions=(), feeder=plan.feeder, note=QUASI_STATIC_NOTE)
     hierarchy = plan.hierarchy if plan.wobbles is None else plan.wobbles
-    return search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
-                  plan.feeder, dict(plan.poses.orientable), plan.target)
+    try:
+        return search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
+                      plan.feeder, dict(plan.poses.orientable), plan.target)
+    except GeometryError as exc:  # a kernel at an action no strategy used: the part's document stands
+        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=f"not searched: {exc}")

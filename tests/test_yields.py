@@ -319,3 +319,21 @@ def test_summary_columns_give_the_highest_best_yield_of_a_pose_not_forced():
     assert row["best_yield_pose"] == top.pose and row["best_yield"] == pytest.approx(top.settled, abs=1e-9)
     physical = part_document(spec, "0" * 64, {"status": "ok", "doc": plan_to_dict(analyze_part(MESHES / "angle_block.STL"))})
     assert summary_row(physical, cached=False, seconds=0.0)["best_yield"] is None
+
+
+def test_a_kernel_that_cannot_be_made_leaves_the_document_standing(monkeypatch):
+    """The search makes kernels at actions no strategy used; one that fails (a GeometryError
+    injected into the dynamic sweep) leaves the part's document whole, its best yields a note."""
+    import analyzer.probability as probability
+    from analyzer.errors import GeometryError
+
+    plan = analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic"))
+
+    def broken(*args, **kwargs):
+        raise GeometryError("test: no kernel")
+
+    monkeypatch.setattr(probability, "wobble_kernels", broken)
+    doc = plan_to_dict(plan, "l")
+    assert doc["best_yields"]["poses"] == [] and doc["best_yields"]["note"] == "not searched: test: no kernel"
+    assert doc["recommended"] is not None
+    assert best_yield_lines(doc) == ["Best yields: not searched: test: no kernel"]
