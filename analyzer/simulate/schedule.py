@@ -22,7 +22,7 @@ from ..errors import AnalyzerError
 from ..serialize import judged
 from ..beliefs import BeliefPlanner
 from ..strategy import Planner
-from ..yields import QUASI_STATIC_NOTE, best_yields
+from ..yields import best_yields
 
 
 @dataclass(frozen=True)
@@ -113,12 +113,13 @@ def recommended_schedule(plan: PartPlan) -> Schedule | None:
 def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> tuple:
     """(schedule, repetitions per step) of pose ``pose``'s best-yield strategy (yields.py),
     each step at the tilt the search used, promising the pose's faces.  AnalyzerError when
-    the plan has no such strategy: a quasi-static plan (its best yields are not given, unless
-    ``any_model``: the validation's), or a pose that no strategy brings the part to more
-    often than it lies there as dropped."""
+    the plan has no such strategy: no search was made (a quasi-static plan, whose best
+    yields are not given unless ``any_model``: the validation's; a kernel that could not be
+    made), or no strategy brings the part to the pose more often than it lies there as
+    dropped."""
     best = best_yields(plan, any_model)
-    if best is None or best.note == QUASI_STATIC_NOTE:
-        raise AnalyzerError("best yields: " + (QUASI_STATIC_NOTE if best is not None else "the plan has no probabilities"))
+    if best is None or (not best.poses and best.note):  # (no search: the note says why)
+        raise AnalyzerError("best yields: " + ("the plan has no probabilities" if best is None else best.note))
     if not 0 <= pose < plan.poses.n:
         raise AnalyzerError(f"pose {pose} does not exist (the part has {plan.poses.n} poses)")
     entry = next((b for b in best.poses if b.pose == pose), None)
