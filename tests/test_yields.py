@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from analyzer import PlanParams, analyze_part, text, yields
 from analyzer.feeder import Feeder
 from analyzer.markov import Chain
-from analyzer.probability import StrategyOdds, plan_wobbles
+from analyzer.probability import plan_wobbles
 from analyzer import serialize
 from analyzer.serialize import plan_to_dict
 from analyzer.shapes import random_polytope
@@ -246,17 +246,19 @@ def test_document_is_the_same_from_a_plan_without_its_wobbles():
 
 
 def test_odds_of_a_best_strategy_are_those_of_a_reported_one():
-    # The same fields, the same numbers, for a strategy that is both reported and best.
-    plan = analyze_part(MESHES / "angle_block.STL")
-    best = _best(plan)
-    w = plan_wobbles(plan)
-    for b in best.poses:
-        if b.forced:
-            mine = plan.probabilities.odds(b.actions)
-            assert b.odds.yield_on(b.faces) == mine.yield_on(b.faces)
-            assert b.odds.repetitions == mine.repetitions
-    memo = {(): StrategyOdds(start=plan.probabilities.start, steps=())}
-    assert w.odds((), memo).final is plan.probabilities.start
+    # The same fields, the same numbers, for a strategy that is both reported and best: the
+    # document's pose entry and its best-yield entry of a forced pose.
+    plan = analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"))
+    doc = plan_to_dict(plan, "a")
+    reported = {o["pose"]: o for o in doc["orientable_poses"]}
+    forced = [b for b in doc["best_yields"]["poses"] if b["forced"]]
+    assert forced and all(b["pose"] in reported for b in forced)
+    for b in forced:
+        o = reported[b["pose"]]
+        assert b["strategy"] == o["strategy"] and b["tilts_deg"] == o["tilts_deg"]
+        for key in ("yield", "repetitions", "expected_wobbles", "cycle_s"):
+            assert b[key] == o[key], key
+        assert [{k: v for k, v in s.items() if k != "distribution"} for s in o["steps"]] == b["steps"]
 
 
 def test_text_stays_short_on_a_part_with_many_poses(any_model):
