@@ -14,11 +14,10 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from analyzer import PlanParams, analyze_part, text, yields
+from analyzer import PlanParams, analyze_part, serialize, text, yields
 from analyzer.feeder import Feeder
 from analyzer.markov import Chain
 from analyzer.probability import plan_wobbles
-from analyzer import serialize
 from analyzer.serialize import plan_to_dict
 from analyzer.shapes import random_polytope
 from analyzer.text import best_yield_lines
@@ -195,7 +194,9 @@ def test_invariant_under_rotation_and_scale():
 
 # ------------------------------------------------------------------ Monte Carlo of the model
 @pytest.mark.parametrize("path,model", [(MESHES / "angle_block.STL", "physical"),
-                                        (DEMO / "misc" / "pebble.stl", "physical")], ids=["angle_block", "pebble"])
+                                        (DEMO / "misc" / "pebble.stl", "physical"),
+                                        (MESHES / "angle_block.STL", "dynamic")],
+                         ids=["angle_block", "pebble", "angle_block-dynamic"])
 def test_monte_carlo_of_the_best_strategies(path, model):
     plan = analyze_part(path, params=PlanParams(model=model))
     w = plan_wobbles(plan)
