@@ -9,9 +9,9 @@ from .analyze import PartPlan, PlanParams, Target, analyze_part  # noqa: E402
 from .errors import AnalyzerError, GeometryError, MeshError  # noqa: E402
 from .probability import drop_distribution, wobble_kernel  # noqa: E402
 from .strategy import Strategy  # noqa: E402
-from .yields import best_yields  # noqa: E402
+from .yields import best_yields, cycle_yields  # noqa: E402
 
 __all__ = [
     "AnalyzerError", "GeometryError", "MeshError", "PartPlan", "PlanParams", "Strategy", "Target",
-    "analyze_part", "best_yields", "drop_distribution", "wobble_kernel", "__version__",
+    "analyze_part", "best_yields", "cycle_yields", "drop_distribution", "wobble_kernel", "__version__",
 ]

@@ -45,7 +45,7 @@ DEFAULT_MEMORY_LIMIT_MB = 4096.0
 _DEFAULT_KEYS = {"model", "restitution", "coplanar_tol_deg", "merge_tol", "angle_tol_deg", "stable_tol", "budget",
                  "units", "time_limit_s", "memory_limit_mb", "symmetry_tol", "com_tolerance", "advice_budget"}
 _FEEDER_KEYS = {"tilt_accuracy_deg", "max_tilt_deg", "max_wobbles", "wobble_s", "settle_probability",
-                "max_repetitions", "min_yield"}
+                "max_repetitions", "min_yield", "wobbles_per_step"}
 _POSE_KEYS = {"same_poses", "marked_faces", "distinct_faces"}
 _PART_KEYS = {"id", "file", "com", "mass", "inertia", "target", "initial", "notes", "planar", "section",
               "rigid_assembly"} | _POSE_KEYS
@@ -243,7 +243,7 @@ def _params(table: dict, where: str) -> PlanParams:
 
 def _feeder(table: dict, where: str) -> Feeder:
     kinds = {"tilt_accuracy_deg": float, "max_tilt_deg": float, "max_wobbles": int, "wobble_s": float,
-             "settle_probability": float, "max_repetitions": int, "min_yield": float}
+             "settle_probability": float, "max_repetitions": int, "min_yield": float, "wobbles_per_step": int}
     values = {k: _opt(table, k, kind, where) for k, kind in kinds.items()}
     try:
         return Feeder(**{k: v for k, v in values.items() if v is not None})

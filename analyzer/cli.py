@@ -118,13 +118,16 @@ def add_feeder_options(p: argparse.ArgumentParser, defaults: str) -> None:
                    help=f"the most wobbles a strategy may repeat before the part is flagged slow_to_settle ({defaults})")
     p.add_argument("--min-yield", type=float, metavar="P",
                    help=f"the least probability of ending on the recommended faces before low_yield ({defaults})")
+    p.add_argument("--wobbles-per-step", type=int, metavar="N",
+                   help=f"the wobbles a line with a fixed cycle gives every step: the best yields within it ({defaults})")
 
 
 def feeder_from_args(args, base: Feeder) -> Feeder:
     """``base`` with the limits given on the command line."""
     given = {"tilt_accuracy_deg": args.tilt_accuracy, "max_tilt_deg": args.max_tilt, "max_wobbles": args.max_wobbles,
              "wobble_s": args.wobble_s, "settle_probability": args.settle_probability,
-             "max_repetitions": args.max_repetitions, "min_yield": args.min_yield}
+             "max_repetitions": args.max_repetitions, "min_yield": args.min_yield,
+             "wobbles_per_step": args.wobbles_per_step}
     return Feeder(**{**base.as_dict(), **{k: v for k, v in given.items() if v is not None}})
 
 
@@ -159,6 +162,8 @@ def cmd_plan(args) -> int:
     return 0
 
 
+#: Wobbles per step of a replay by default.
+WOBBLES = 15
 SIM_MISSING = "analyzer simulate needs MuJoCo, the optional 'sim' extra: pip install 'analyzer[sim]'"
 
 
@@ -188,11 +193,19 @@ def cmd_simulate(args) -> int:
     if args.pose is not None:  # a pose's best-yield strategy instead of the recommended one
         if args.scan:
             raise AnalyzerError("--scan scans the recommended strategy's windows; it does not go with --pose")
-        schedule, repetitions = run.best_yield_schedule(plan, args.pose)
-    if args.wobbles == "plan":
+        schedule, repetitions = (run.best_yield_schedule(plan, args.pose) if args.fixed_cycle is None
+                                 else run.cycle_yield_schedule(plan, args.pose, args.fixed_cycle or None))
+    elif args.fixed_cycle is not None:
+        raise AnalyzerError("--fixed-cycle replays a pose's strategy within the fixed cycle: it needs --pose P")
+    if args.fixed_cycle is not None:  # (the cycle is the count: it is what the yields are within)
+        if args.wobbles is not None:
+            raise AnalyzerError("--fixed-cycle wobbles every step the feeder's --wobbles-per-step times, "
+                                "not --wobbles")
+        wobbles = repetitions
+    elif args.wobbles == "plan":
         wobbles = run.plan_repetitions(plan) if repetitions is None else repetitions
     else:
-        wobbles = args.wobbles
+        wobbles = WOBBLES if args.wobbles is None else args.wobbles
     result = run.simulate_plan(plan, mesh, str(args.part), wobbles=wobbles, drops=args.drops, seed=args.seed,
                                gif=args.gif, ramp_s=args.ramp, schedule=schedule)
     if result is None:
@@ -396,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = Feeder()
     add_feeder_options(p, f"defaults: {d.tilt_accuracy_deg:g}°, {d.max_tilt_deg:g}°, {d.max_wobbles} wobbles, "
                           f"{d.wobble_s:g} s, q = {d.settle_probability:g}, {d.max_repetitions} repetitions, "
-                          f"yield {d.min_yield:g}")
+                          f"yield {d.min_yield:g}, {d.wobbles_per_step} wobbles a step")
     p.set_defaults(func=cmd_plan)
 
     m = sub.add_parser("simulate", help="replay the part's recommended strategy in MuJoCo (the 'sim' extra)",
@@ -409,8 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--target", help="face ids '3,5' or a direction 'normal=0,0,-1' to reach")
     m.add_argument("--target-tol", type=float, default=5.0, metavar="DEG",
                    help="angle tolerance of a --target direction (default 5)")
-    m.add_argument("--wobbles", type=_wobbles, default=15, metavar="K|plan",
-                   help="wobbles per step (default 15); 'plan': each step's repetitions as the plan gives them")
+    m.add_argument("--wobbles", type=_wobbles, metavar="K|plan",
+                   help=f"wobbles per step (default {WOBBLES}); 'plan': each step's repetitions as the plan gives them")
     m.add_argument("--drops", type=_count("--drops"), metavar="N",
                    help="start from N random drops instead of every resting face")
     m.add_argument("--seed", type=int, default=0, help="random seed of yaws, drops and wobble directions (default 0)")
@@ -423,6 +436,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--pose", type=int, metavar="P",
                    help="replay pose P's best-yield strategy (--model dynamic; the document's best_yields) instead "
                         "of the recommended one: how often the part ends in pose P")
+    m.add_argument("--fixed-cycle", type=_count("--fixed-cycle"), nargs="?", const=0, metavar="STEPS",
+                   help="with --pose P: replay instead P's best strategy within the feeder's fixed cycle "
+                        "(best_yields.fixed_cycle; at most STEPS steps, default its best), each step wobbled "
+                        "--wobbles-per-step times")
     m.add_argument("--scan", type=_count("--scan"), metavar="N",
                    help="also replay each step at N tilts across its window (N replays per step): "
                         "where in the window the plan holds on the simulated table")

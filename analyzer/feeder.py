@@ -34,6 +34,8 @@ class Feeder:
                        flagged slow to settle.
     min_yield:         the least probability of ending on the recommended faces before the
                        part is flagged low-yield.
+    wobbles_per_step:  the wobbles a line with a fixed cycle gives every step: the best
+                       yields within that budget (yields.py, ``cycle_search``).
     """
 
     tilt_accuracy_deg: float = 1.0
@@ -43,6 +45,7 @@ class Feeder:
     settle_probability: float = 0.999
     max_repetitions: int = 50
     min_yield: float = 0.99
+    wobbles_per_step: int = 40
 
     def __post_init__(self):
         if not (isinstance(self.tilt_accuracy_deg, (int, float)) and math.isfinite(self.tilt_accuracy_deg)
@@ -60,6 +63,9 @@ class Feeder:
         if not (isinstance(self.max_repetitions, int) and not isinstance(self.max_repetitions, bool)
                 and self.max_repetitions >= 1):
             raise ValueError(f"max_repetitions must be a positive integer, got {self.max_repetitions!r}")
+        if not (isinstance(self.wobbles_per_step, int) and not isinstance(self.wobbles_per_step, bool)
+                and self.wobbles_per_step >= 1):
+            raise ValueError(f"wobbles_per_step must be a positive integer, got {self.wobbles_per_step!r}")
         if not (_number(self.min_yield) and 0 <= self.min_yield <= 1):
             raise ValueError(f"min_yield must be a probability in [0, 1], got {self.min_yield!r}")
 

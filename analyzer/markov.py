@@ -89,7 +89,7 @@ class Chain:
         self._block = self._solved = self._steppers = self._limits = None
         # Answers already given (a part planned again for another feeder shares its chains,
         # advice.py, and asks them again): pure functions of the question.
-        self._settled, self._worst = {}, {}
+        self._settled, self._worst, self._powers = {}, {}, {}
 
     def recurrent_states(self) -> np.ndarray:
         """(n,) the faces of ``states`` in a closed communicating class of the chain."""
@@ -173,6 +173,39 @@ class Chain:
             inner[t] = absorb @ per_class
         out[self.idx] = inner
         return out
+
+    def after(self, start: np.ndarray, wobbles: int) -> np.ndarray:
+        """(n,) or (m, n): where ``start`` (n,) or (m, n) is after exactly ``wobbles``
+        wobbles, start P^wobbles (faces outside the states get 0): a feeder that gives
+        the step a fixed number of wobbles, settled or not."""
+        x = np.asarray(start, dtype=np.float64)
+        rows = np.atleast_2d(x)
+        full = np.zeros_like(rows)
+        full[:, self.idx] = self._powered(rows[:, self.idx], wobbles, rows=True)
+        return full[0] if x.ndim == 1 else full
+
+    def values_after(self, values: np.ndarray, wobbles: int) -> np.ndarray:
+        """(n, k) the expected ``values`` (n, k) of the face a part is on after exactly
+        ``wobbles`` wobbles, from each start face: P^wobbles values (``after`` applied
+        to columns; faces outside the states get 0)."""
+        v = np.asarray(values, dtype=np.float64)
+        out = np.zeros((self.n, v.shape[1]))
+        out[self.idx] = self._powered(v[self.idx], wobbles, rows=False)
+        return out
+
+    def _powered(self, x: np.ndarray, wobbles: int, rows: bool) -> np.ndarray:
+        """x sub^wobbles (rows) or sub^wobbles x (columns), x 2-D: a dense chain's power
+        made once per count (squaring) and kept, a sparse chain's products one at a time."""
+        if isinstance(self.sub, np.ndarray):
+            if wobbles not in self._powers:
+                self._powers[wobbles] = np.linalg.matrix_power(self.sub, wobbles)
+            power = self._powers[wobbles]
+            return x @ power if rows else power @ x
+        m = self.sub.T.tocsr() if rows else self.sub
+        y = x.T if rows else x
+        for _ in range(wobbles):
+            y = m @ y
+        return np.ascontiguousarray(y.T) if rows else y
 
     def _limit_parts(self) -> tuple:
         """(absorb, stationary): (transient states, closed classes) the probability of

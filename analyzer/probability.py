@@ -168,8 +168,9 @@ class Wobbling:
                 p = kernel_of(m, self.stable, self.settle)
                 self.made[tilt] = (m, p, markov.Chain(p, self.stable))
 
-    def _candidates(self, tilts) -> dict:
-        """{tilt: chain} at the candidate tilts ``_choose`` weighs: the kernels' own."""
+    def candidate_chains(self, tilts) -> dict:
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs (and the budget search,
+        yields.py): the kernels' own."""
         self._make(tilts)
         return {t: self.made[t][2] for t in tilts}
 
@@ -217,7 +218,7 @@ class Wobbling:
         span = {k: (float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k])) for k in used}
         candidates = {k: tilt_candidates(*span[k], feeder.max_tilt, accuracy) for k in used}
         # Every candidate tilt of every used action in one pass of the chains.
-        chains_at = self._candidates({c for k in used for c in candidates[k]})
+        chains_at = self.candidate_chains({c for k in used for c in candidates[k]})
         for k in used:
             if len(candidates[k]) == 1:  # (no room for a choice: no cost to weigh)
                 self.chosen[k] = float(spectrum.tilt[k])
@@ -314,16 +315,16 @@ class DynamicWobbling(Wobbling):
         self._setup(faces, transitions, com, feeder)
         self.part, self.samples = part, samples
         # self.made: tilt -> ((faces, share) rolling away, kernel, its chain); self.rough:
-        # the same at the candidate tilts, coarser (``_candidates``).
+        # the same at the candidate tilts, coarser (``candidate_chains``).
         self.rough: dict = {}
 
     def _make(self, tilts) -> None:
         self.made.update(self._kernels(sorted(set(tilts) - set(self.made)), KERNEL_PSI_TOL))
 
-    def _candidates(self, tilts) -> dict:
-        """{tilt: chain} at the candidate tilts ``_choose`` weighs, from kernels whose
-        boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (about a quarter of the cost;
-        the chosen tilt's kernel is then made in full)."""
+    def candidate_chains(self, tilts) -> dict:
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs (and the budget search),
+        from kernels whose boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (about a
+        quarter of the cost; the chosen tilt's kernel is then made in full)."""
         self.rough.update(self._kernels(sorted(set(tilts) - set(self.rough)), CHOICE_PSI_TOL))
         return {t: self.rough[t][2] for t in tilts}
 

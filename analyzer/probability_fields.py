@@ -129,5 +129,30 @@ def best_yield_fields(best, spectrum, deg) -> dict | None:
             "target": None if best.target is None else entry(best.target)}
 
 
+def cycle_yield_fields(budget, spectrum, deg) -> dict | None:
+    """``best_yields.fixed_cycle`` (docs/catalog.md, "Best yields") of a ``yields.CycleYields``
+    (None: no search): the wobbles a step, and per pose (and a declared target) its front of best
+    strategies within it, each with its steps' tilts and windows, its yield within the cycle,
+    its settled yield, its wobbles and cycle time; a forced pose also the planner's strategy
+    within the same cycle."""
+    if budget is None:
+        return None
+    b, wobble_s = budget.wobbles, budget.feeder.wobble_s
+
+    def strategy(e) -> dict:
+        return {"strategy": list(e.actions), "length": len(e.actions), "tilts_deg": [deg(t) for t in e.tilts],
+                "windows_deg": [[deg(spectrum.window_lo[k]), deg(spectrum.window_hi[k])] for k in e.actions],
+                "yield": _p(e.yield_), "settled_yield": _p(e.settled), "wobbles": b * len(e.actions),
+                "cycle_s": round(b * len(e.actions) * wobble_s, 6) + 0.0}
+
+    def entry(y) -> dict:
+        return {"faces": list(y.faces), "front": [strategy(e) for e in y.front],
+                "planner": None if y.planner is None else strategy(y.planner), "forced": y.forced,
+                "proven": y.proven}
+    return {"wobbles_per_step": b, "actions_searched": list(budget.actions), "moves_searched": budget.moves,
+            "note": budget.note, "poses": [{"pose": y.pose, **entry(y)} for y in budget.poses],
+            "target": None if budget.target is None else entry(budget.target)}
+
+
 def _distribution(p: np.ndarray) -> list:
     return [[f, _p(p[f])] for f in np.flatnonzero(np.round(p, 9) > 0).tolist()]

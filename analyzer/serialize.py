@@ -24,13 +24,14 @@ from .advice import advice
 from .analyze import PartPlan
 from .flags import part_flags, part_notices
 from .margins import Event, StrategyMargin
-from .probability_fields import best_yield_fields, document_fields, face_fields, face_columns, pose_drop, strategy_fields
+from .probability_fields import (best_yield_fields, cycle_yield_fields, document_fields, face_columns, face_fields,
+                                 pose_drop, strategy_fields)
 from .recommend import recommended
 from .strategy import Strategy
 from .table_speed import table_speed
 from .symmetry import rotation_axes
 from .vectors import unique_rows
-from .yields import best_yields
+from .yields import best_yields, cycle_yields
 
 SCHEMA_VERSION = 1
 #: Parts with more hull faces get the columns instead of the record lists (docs/catalog.md).
@@ -210,6 +211,8 @@ def plan_to_dict(plan: PartPlan, part: str | None = None, full_lists: bool | Non
         doc.update(_dynamic(plan))
     doc.update((k, v) for k, v in judged(plan).items() if k not in doc)
     doc["best_yields"] = best_yield_fields(best_yields(plan), sp, _deg)
+    if doc["best_yields"] is not None:
+        doc["best_yields"]["fixed_cycle"] = cycle_yield_fields(cycle_yields(plan), sp, _deg)
     if advise:
         doc["advice"] = advice(plan, doc, judged)
     return doc

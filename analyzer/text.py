@@ -143,6 +143,43 @@ def best_yield_lines(doc: dict) -> list:
         + ([f"  ({best['note']})"] if best["note"] else [])
 
 
+def cycle_yield_lines(doc: dict) -> list:
+    """The best yields within the feeder's fixed wobbles a step (yields.py,
+    ``cycle_search``): per pose, the best strategy with 1, 2, ... steps where a longer one
+    does better, against the planner's strategy for a pose it forces."""
+    budget = (doc.get("best_yields") or {}).get("fixed_cycle")
+    if budget is None:
+        return []
+    if not budget["poses"] and budget.get("target") is None:
+        return [f"Best yields within {budget['wobbles_per_step']} wobbles a step: {budget['note']}"] \
+            if budget["note"] else []
+    reps = budget["wobbles_per_step"]
+
+    def how(b) -> str:
+        if not b["front"]:
+            return "no wobble within the cycle does better than lying as dropped"
+        said = "; ".join(f"{_percent(e['yield'])} in {e['length']} step{'s' if e['length'] > 1 else ''} at "
+                         + ", ".join(f"{t:.2f}°" for t in e["tilts_deg"]) + f" ({e['cycle_s']:g} s)"
+                         for e in b["front"])
+        own = b["planner"]
+        if own is not None and not any((e["strategy"], e["tilts_deg"]) == (own["strategy"], own["tilts_deg"])
+                                       for e in b["front"]):
+            said += (f"; the planner's strategy {_percent(own['yield'])} within the cycle "
+                     f"({_percent(own['settled_yield'])} once settled)")
+        return said + ("" if b["proven"] else "; best found")
+    entries = [(f"the target ({faces_text(budget['target']['faces'])})", budget["target"])] \
+        if budget.get("target") is not None else []
+    # The highest best yields first, a few of them (a CAD part may have dozens of poses).
+    ranked = sorted(budget["poses"], key=lambda b: (-(b["front"][-1]["yield"] if b["front"] else 0.0), b["pose"]))
+    entries += [(f"pose {b['pose']} ({faces_text(b['faces'])})", b) for b in ranked[:BEST_YIELDS_SHOWN]]
+    more = len(ranked) - min(len(ranked), BEST_YIELDS_SHOWN)
+    return [f"Best yields within {reps} wobbles a step (a line with a fixed cycle; the best in each number "
+            "of steps where more steps do better):",
+            *[f"  {name}: {how(b)}" for name, b in entries]] \
+        + ([f"  … and {more} more pose{'s' if more > 1 else ''} (--json: best_yields.fixed_cycle)"] if more else []) \
+        + ([f"  ({budget['note']})"] if budget["note"] else [])
+
+
 def margin_lines(doc: dict, entry: dict) -> list:
     """How far the centre of mass may be off before the strategy ``entry`` stops working
     (margins.py): its COM margins, the limiting event, the worst direction and, per step,
@@ -268,6 +305,7 @@ def answer(doc: dict, name: str) -> list:
         else:
             out.append("No single pose can be forced.")
     out += best_yield_lines(doc)
+    out += cycle_yield_lines(doc)
     orientable = doc["orientable_faces"]
     if orientable:
         out.append("Faces the part can be forced onto, one at a time:")

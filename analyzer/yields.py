@@ -31,6 +31,7 @@ in ``hull.py``; radians inside.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,7 @@ import numpy as np
 from .errors import GeometryError
 from .feeder import Feeder
 from .probability import StrategyOdds, Wobbling, plan_wobbles
+from .spectrum import tilt_candidates
 
 #: Performable actions the search takes; a part with more gets no search (its note says so).
 MAX_ACTIONS = 40
@@ -97,14 +99,10 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
     ``target`` (its ``TargetResult``, or None), for parts arriving with ``start`` (n,).
     ``spectrum``, ``hierarchy``: the plan's (``Wobbling.tilts``' arguments); ``forced``:
     {pose: Strategy} the planner forces."""
-    performable = [k for k in range(1, len(spectrum.window_lo))
-                   if feeder.can_perform(spectrum.window_lo[k], spectrum.window_hi[k])]
+    performable = _performable(spectrum, feeder)
     if len(performable) > MAX_ACTIONS:
-        return BestYields(poses=(), actions=(), feeder=feeder,
-                          note=f"not searched: {len(performable)} performable actions, more than {MAX_ACTIONS}")
-    mine = dict(forced)
-    if target is not None and target.faces and target.strategy is not None:
-        mine[None] = target.strategy
+        return BestYields(poses=(), actions=(), feeder=feeder, note=_too_many(performable))
+    mine = _mine(forced, target)
     wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
     q, cap = feeder.settle_probability, feeder.max_repetitions
     chains = {}
@@ -113,15 +111,17 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
         reps = chain.worst_repetitions(q, cap=cap + 1)
         if reps is not None and reps <= cap:
             chains[k] = chain
-    wanted = list(enumerate(poses.members)) + ([(None, target.faces)] if target is not None and target.faces else [])
-    found, proven = _search(chains, start, [faces for _, faces in wanted], feeder.max_wobbles)
+    wanted = _wanted(poses, target)
+    order = sorted(chains)
+    moves = [(chains[k].limit, chains[k].limit_values) for k in order]
+    found, proven, _ = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=False)
     memo = {(): StrategyOdds(start=start, steps=())}
     out = []
     for (p, faces), ties in zip(wanted, found):
-        faces = tuple(faces)
+        faces, ties = tuple(faces), [tuple(order[i] for i in t) for t in ties]
 
         def settled(actions, faces=faces) -> float:
-            return float(_settle(wobbling, actions, start)[list(faces)].sum())
+            return _share(_settle(wobbling, actions, start), faces)
         actions = min(ties, key=lambda a: (len(a), round(wobbling.odds(a, memo).expected_wobbles, 9), a))
         # The planner's own strategy wherever the feeder can perform it and it does as well:
         # one strategy per forced pose (or reached target).
@@ -137,6 +137,158 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
                       note=note, target=out[-1] if has_target else None)
 
 
+@dataclass(frozen=True, eq=False)
+class CycleStrategy:
+    """A strategy whose every step gets the same number of wobbles.
+
+    actions, tilts: the steps' actions and tilts (radians): a candidate tilt of the
+                    action's window (``spectrum.tilt_candidates``, among which the plan's
+                    rule chose), not only the plan's own.
+    yield_:         the probability of ending in the pose after the cycle's wobbles at
+                    every step, settled or not.
+    settled:        the same steps each repeated until settled (their chains' limits).
+    """
+
+    actions: tuple
+    tilts: tuple
+    yield_: float
+    settled: float
+
+
+@dataclass(frozen=True, eq=False)
+class CycleYield:
+    """One pose's best strategies within the cycle.
+
+    pose, faces:    as ``BestYield``'s.
+    front:          per number of steps the best strategy with at most that many, where it
+                    leaves at least ``FRONT_GAIN`` more of the parts in the pose than the
+                    one before (the first: the shortest that beats lying as dropped; the
+                    last: the best within ``max_wobbles`` steps).
+    planner:        a forced pose (or reached target): the planner's strategy within the
+                    cycle at the plan's tilts (None if not forced, or beyond the feeder).
+    forced, proven: as ``BestYield``'s (proven on the candidate tilts' kernels, which the
+                    dynamic model makes to ``sweep.CHOICE_PSI_TOL``: the yields given are
+                    the full kernels', within about 1e-5 of those searched).
+    """
+
+    pose: int | None
+    faces: tuple
+    front: tuple
+    planner: CycleStrategy | None
+    forced: bool
+    proven: bool
+
+
+@dataclass(frozen=True)
+class CycleYields:
+    """``BestYields`` for a line that wobbles every step ``wobbles`` times: the same poses
+    (a strategy beats lying as dropped, or the planner forces it); ``moves``: how many
+    (action, tilt) steps were searched."""
+
+    poses: tuple
+    actions: tuple
+    moves: int
+    wobbles: int
+    feeder: Feeder
+    note: str = ""
+    target: CycleYield | None = None
+
+
+#: A longer strategy joins a pose's front within the cycle only if it leaves at least this
+#: much more of the parts in the pose (a step costs a whole step's wobbles).
+FRONT_GAIN = 1e-3
+
+
+def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, feeder, forced: dict,
+                  target=None) -> CycleYields:
+    """The best yields of every pose, and of a declared target, when each step is wobbled
+    ``feeder.wobbles_per_step`` times (``search``'s arguments): a line with a fixed cycle.
+    Every performable action is a step, at any of its candidate tilts (a tilt may settle
+    one start slowly and still leave most parts in the pose within the cycle); repeating
+    a step wobbles it twice as long.  Ranking: the largest yield (to TOL), then the fewest
+    steps, then the lowest actions, each action's tilts in the order of their distance from
+    the plan's tilt; a forced pose keeps the planner's strategy where it does as well."""
+    budget = feeder.wobbles_per_step
+    performable = _performable(spectrum, feeder)
+    if len(performable) > MAX_ACTIONS:
+        return CycleYields(poses=(), actions=(), moves=0, wobbles=budget, feeder=feeder,
+                            note=_too_many(performable))
+    mine = _mine(forced, target)
+    wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
+    accuracy = math.radians(feeder.tilt_accuracy_deg)
+    steps = []
+    for k in performable:
+        own = wobbling.chosen[k]
+        cands = tilt_candidates(float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k]), feeder.max_tilt, accuracy)
+        # (One candidate: the plan's rule took the spectrum's tilt, as ``Wobbling.tilts`` does.)
+        tilts = sorted(set(cands) | {own}, key=lambda t: (abs(t - own), t)) if len(cands) > 1 else [own]
+        steps += [(k, t) for t in tilts]
+    rough = wobbling.candidate_chains({t for _, t in steps})
+    moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
+             for _, t in steps]
+    wanted = _wanted(poses, target)
+    _, proven, levels = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=True)
+
+    def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (the full kernels')
+        d = settled = np.asarray(start, dtype=np.float64)
+        for _, t in strategy:
+            chain = wobbling.chain_at(t)
+            d, settled = chain.after(d, budget), chain.limit(settled)
+        return CycleStrategy(actions=tuple(k for k, _ in strategy), tilts=tuple(t for _, t in strategy),
+                              yield_=_share(d, faces), settled=_share(settled, faces))
+    out = []
+    for j, (p, faces) in enumerate(wanted):
+        faces = tuple(faces)
+        front: list = []
+        for best, first in levels:  # (the best with at most 0, 1, ... steps)
+            if first[j] is not None and (not front or best[j] >= front[-1][0] + FRONT_GAIN):
+                front.append((best[j], tuple(steps[i] for i in first[j])))
+        entries = [made(strategy, faces) for _, strategy in front[1:]]  # (front[0]: as dropped)
+        own, planner = mine.get(p), None
+        if own is not None and own.feasible:
+            planner = made(tuple((k, wobbling.chosen[k]) for k in own.actions), faces)
+            # The planner's strategy in place of the first entry at least as long that it matches.
+            at = next((i for i, e in enumerate(entries) if len(e.actions) >= len(planner.actions)), None)
+            if at is not None and planner.yield_ >= entries[at].yield_ - TOL:
+                entries[at] = planner
+        if entries or p in mine or p is None:  # (a pose that does best as dropped is left out)
+            out.append(CycleYield(pose=p, faces=faces, front=tuple(entries), planner=planner, forced=p in mine,
+                                   proven=proven))
+    note = "" if proven else f"stopped after {MAX_SEQUENCES} sequences: the best found, not proven best"
+    has_target = target is not None and bool(target.faces)
+    return CycleYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(performable), moves=len(steps),
+                        wobbles=budget, feeder=feeder, note=note, target=out[-1] if has_target else None)
+
+
+def _performable(spectrum, feeder) -> list:
+    """The actions (1..m) whose windows the feeder can perform."""
+    return [k for k in range(1, len(spectrum.window_lo)) if feeder.can_perform(spectrum.window_lo[k],
+                                                                                 spectrum.window_hi[k])]
+
+
+def _too_many(performable: list) -> str:
+    return f"not searched: {len(performable)} performable actions, more than {MAX_ACTIONS}"
+
+
+def _mine(forced: dict, target) -> dict:
+    """{pose: Strategy} the planner forces, and the declared target's (pose None) if reached."""
+    mine = dict(forced)
+    if target is not None and target.faces and target.strategy is not None:
+        mine[None] = target.strategy
+    return mine
+
+
+def _wanted(poses, target) -> list:
+    """[(pose, faces)]: every pose, then a declared target's faces (pose None) if any."""
+    return list(enumerate(poses.members)) + ([(None, target.faces)] if target is not None and target.faces else [])
+
+
+def _share(distribution: np.ndarray, faces) -> float:
+    """The probability ``distribution`` (n,) gives ``faces``: its sum over them, kept in
+    [0, 1] (a sum over every face rounds to 1 + 2e-16)."""
+    return min(1.0, max(0.0, float(distribution[list(faces)].sum())))
+
+
 def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray:
     """The distribution after ``actions``, each step settled (its chain's limit)."""
     d = start
@@ -145,31 +297,36 @@ def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray
     return d
 
 
-def _search(chains: dict, start: np.ndarray, targets: list, max_steps: int) -> tuple:
-    """(per target, the equally best sequences (at most TIES, in the order fewest steps,
-    then lowest ids); whether the search finished) over sequences of at most ``max_steps``
-    of the actions ``chains`` ({action: markov.Chain}), from ``start``."""
+def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repeat: bool) -> tuple:
+    """(per target, the equally best sequences of move indices (at most TIES, in the order
+    fewest steps, then lowest indices); whether the search finished; per number of steps d
+    searched, (per target the best yield with at most d steps, its first sequence)) over
+    sequences of at most ``max_steps`` of ``moves`` ([(forward, backward)]: a step's map of distributions
+    (m, n) and of values (n, targets)), from ``start``; ``repeat``: whether a move may
+    follow itself (not a settled step, whose limit is idempotent)."""
     n = len(start)
     goal = np.zeros((n, len(targets)))
     for j, faces in enumerate(targets):
         goal[list(faces), j] = 1.0
-    actions = sorted(chains)
     # bounds[r]: (n, targets) the best yield from each face with r steps left, the next
-    # action chosen knowing the face: no fixed sequence beats it.
+    # move chosen knowing the face: no fixed sequence beats it.
     bounds = [goal]
     for _ in range(max_steps):
         best = bounds[-1].copy()
-        for k in actions:
-            np.maximum(best, chains[k].limit_values(bounds[-1]), out=best)
+        for _, backward in moves:
+            np.maximum(best, backward(bounds[-1]), out=best)
         bounds.append(best)
     best = np.full(len(targets), -1.0)
     ties: list = [[] for _ in targets]
     seqs, dists = [()], np.asarray(start, dtype=np.float64)[None, :]
-    looked = 0
+    looked, levels = 0, []
     for depth in range(max_steps + 1):
         if not seqs:
             break
         _record(seqs, dists @ goal, best, ties)
+        # (Exact for at most ``depth`` steps: a sequence cut before could not beat the best
+        # of fewer steps with any continuation.)
+        levels.append((best.copy(), [t[0] if t else None for t in ties]))
         if depth == max_steps:
             break
         left = max_steps - depth
@@ -178,20 +335,20 @@ def _search(chains: dict, start: np.ndarray, targets: list, max_steps: int) -> t
         keep = _open(dists @ bounds[left], best, ties)
         seqs, dists = [s for s, k in zip(seqs, keep) if k], dists[keep]
         children = []
-        for k in actions:
-            rows = [i for i, s in enumerate(seqs) if not s or s[-1] != k]  # (a settled step's limit is idempotent)
+        for i, (forward, _) in enumerate(moves):
+            rows = [r for r, s in enumerate(seqs) if repeat or not s or s[-1] != i]
             looked += len(rows)
             if looked > MAX_SEQUENCES:
-                return ties, False
+                return ties, False, levels
             if not rows:
                 continue
-            after = chains[k].limit(dists[rows])
+            after = forward(dists[rows])
             hopeful = _open(after @ bounds[left - 1], best, ties)
-            children += [(seqs[i] + (k,), after[j]) for j, i in enumerate(rows) if hopeful[j]]
-        children.sort(key=lambda c: c[0])  # (fewest steps, then lowest ids: the ties' order)
+            children += [(seqs[r] + (i,), after[j]) for j, r in enumerate(rows) if hopeful[j]]
+        children.sort(key=lambda c: c[0])  # (fewest steps, then lowest indices: the ties' order)
         seqs = [c[0] for c in children]
         dists = np.array([c[1] for c in children]).reshape(len(children), n)
-    return ties, True
+    return ties, True, levels
 
 
 def _record(seqs: list, y: np.ndarray, best: np.ndarray, ties: list) -> None:
@@ -236,3 +393,20 @@ def best_yields(plan, any_model: bool = False) -> BestYields | None:
                       plan.feeder, dict(plan.poses.orientable), plan.target)
     except GeometryError as exc:  # a kernel at an action no strategy used: the part's document stands
         return BestYields(poses=(), actions=(), feeder=plan.feeder, note=f"not searched: {exc}")
+
+
+def cycle_yields(plan, any_model: bool = False) -> CycleYields | None:
+    """The best yields of every pose of a ``PartPlan`` within its feeder's
+    ``wobbles_per_step`` (``cycle_search``): None where ``best_yields`` makes no search (no
+    probabilities; a quasi-static plan unless ``any_model``), a note of why for a kernel that
+    cannot be made."""
+    if plan.probabilities is None or (plan.wobbles is None and not any_model):
+        return None
+    hierarchy = plan.hierarchy if plan.wobbles is None else plan.wobbles
+    try:
+        return cycle_search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
+                             plan.feeder, dict(plan.poses.orientable), plan.target)
+    except GeometryError as exc:
+        return CycleYields(poses=(), actions=(), moves=0, wobbles=plan.feeder.wobbles_per_step, feeder=plan.feeder,
+                            note=f"not searched: {exc}")
+

@@ -67,10 +67,11 @@ def test_unreachable_target_exits_1_and_reachable_0(capsys, coin_stl):
 def test_feeder_options_reach_the_plan(capsys, coin_stl):
     code, out, _ = run(capsys, "plan", coin_stl, "--com", "0,0,-0.05", "--json", "--max-tilt", "70",
                        "--tilt-accuracy", "0.25", "--max-wobbles", "2", "--wobble-s", "1.5", "--settle-probability",
-                       "0.99", "--max-repetitions", "80", "--min-yield", "0.5")
+                       "0.99", "--max-repetitions", "80", "--min-yield", "0.5", "--wobbles-per-step", "9")
     doc = json.loads(out)
     assert doc["feeder"] == {"tilt_accuracy_deg": 0.25, "max_tilt_deg": 70.0, "max_wobbles": 2, "wobble_s": 1.5,
-                             "settle_probability": 0.99, "max_repetitions": 80, "min_yield": 0.5}
+                             "settle_probability": 0.99, "max_repetitions": 80, "min_yield": 0.5,
+                             "wobbles_per_step": 9}
     best = doc["recommended"]
     assert best["cycle_s"] == best["repetitions"] * 1.5
     # The coin's one wobble needs more than 70.71°: out of this table's reach.

@@ -395,3 +395,32 @@ def test_cli_simulate_replays_a_poses_best_yield_strategy(capsys):
                        (["--model", "dynamic", "--pose", str(entry.pose), "--scan", "2"], "does not go with --pose")):
         assert main(["simulate", str(path), "--drops", "1", "--wobbles", "1", *args]) == 2
         assert said in capsys.readouterr().err
+
+
+def test_cli_simulate_replays_a_poses_best_strategy_within_the_fixed_cycle(capsys):
+    """--pose P --fixed-cycle [S] replays the pose's best strategy within the feeder's cycle
+    (yields.py, ``cycle_search``; at most S steps), every step wobbled --wobbles-per-step
+    times at the entry's tilts, promising the pose's faces."""
+    from analyzer import PlanParams
+    from analyzer.feeder import Feeder
+    from analyzer.yields import cycle_yields
+
+    path = DEMO / "brackets" / "l_bracket.stl"
+    plan = analyze_part(str(path), params=PlanParams(model="dynamic"), feeder=Feeder(wobbles_per_step=2))
+    entry = max((c for c in cycle_yields(plan).poses if c.front), key=lambda c: c.front[-1].yield_)
+    base = ["simulate", str(path), "--model", "dynamic", "--wobbles-per-step", "2", "--drops", "2", "--json"]
+    for steps, e in ((None, entry.front[-1]), (1, entry.front[0])):
+        assert main([*base, "--pose", str(entry.pose), "--fixed-cycle", *([] if steps is None else [str(steps)])]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        assert doc["strategy"] == list(e.actions) and doc["outcome"] == list(entry.faces)
+        assert doc["tilts_deg"] == pytest.approx([math.degrees(t) for t in e.tilts], abs=1e-9)
+        assert doc["step_wobbles"] == [2] * len(e.actions)
+    for args, said in ((["--fixed-cycle"], "it needs --pose P"),
+                       (["--pose", str(entry.pose), "--fixed-cycle", "--wobbles", "3"], "not --wobbles"),
+                       (["--pose", "99", "--fixed-cycle"], "pose 99 does not exist"),
+                       (["--pose", str(entry.pose), "--fixed-cycle", "--model", "physical"], "is quasi-static")):
+        assert main([*base, *args]) == 2
+        assert said in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # (argparse: a count is a positive whole number)
+        main([*base, "--pose", str(entry.pose), "--fixed-cycle", "0"])
+    assert "--fixed-cycle must be a positive whole number" in capsys.readouterr().err

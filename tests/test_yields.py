@@ -303,7 +303,7 @@ def test_quasi_static_plans_say_to_plan_with_the_dynamic_model():
     # document says so instead of giving them.
     doc = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
     assert doc["best_yields"] == {"actions_searched": [], "note": yields.QUASI_STATIC_NOTE, "poses": [],
-                                  "target": None}
+                                  "target": None, "fixed_cycle": None}
     assert best_yield_lines(doc) == [f"Best yields: {yields.QUASI_STATIC_NOTE}"]
     dynamic = plan_to_dict(analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic")), "l")
     assert dynamic["best_yields"]["note"] == "" and dynamic["best_yields"]["poses"]

@@ -21,7 +21,7 @@ from PIL import Image
 
 from ..advice import advice_lines
 from ..table_speed import ramp_words
-from ..text import best_yield_lines, disagreement_lines, margin_lines
+from ..text import best_yield_lines, cycle_yield_lines, disagreement_lines, margin_lines
 from .canvas import Canvas
 from .draw import plain
 from .model import PartView, RunView
@@ -357,14 +357,15 @@ def _robust_text(view: PartView) -> str:
         lines += ["", "What would fix it (each checked by planning the part again):"]
         for a in advice[:6]:
             lines += _wrapped(a, "  - ", "    ")
-    best_yields = best_yield_lines(doc)
-    if best_yields:
-        lines += ["", best_yields[0]] + [x for b in best_yields[1:] for x in _wrapped(b.strip(), "  - ", "    ")]
     sim = doc.get("simulation")
     if sim:
         lines += ["", "Simulated replay (MuJoCo):", *_wrapped(
             f"ended as planned from {sim['success']} of {sim['starts']} starts, {sim['wobbles_per_step']} wobbles a "
             f"step; {sim['wobbles_outside_model']} of {sim['wobbles']} wobbles outside the plan's model")]
+    # (Last: the lines a full page cuts are those of the poses the strategy does not aim at.)
+    for block in (best_yield_lines(doc), cycle_yield_lines(doc)):
+        if block:
+            lines += ["", *_wrapped(block[0], "", "  ")] + [x for b in block[1:] for x in _wrapped(b.strip(), "  - ", "    ")]
     return "\n".join(lines) or "No centre-of-mass margin, probabilities or advice in this part's document."
 
 

@@ -13,7 +13,7 @@ from .. import __version__
 from ..advice import advice_lines
 from ..margins import percent
 from ..table_speed import ramp_words
-from ..text import best_yield_lines, disagreement_lines, margin_lines
+from ..text import best_yield_lines, cycle_yield_lines, disagreement_lines, margin_lines
 from .model import PartView, RunView
 from .numbers import deg, seconds, share, times, wobbles
 
@@ -267,6 +267,7 @@ def render_part(view: PartView, images: dict, figures: dict | None = None) -> st
         ctx.update(
             odds=_odds(view), advice=advice_lines(doc) if "advice" in doc else [],
             best_yields=[line.strip() for line in best_yield_lines(doc)],
+            cycle_yields=[line.strip() for line in cycle_yield_lines(doc)],
             margin=margin_lines(doc, best) if view.margin is not None and not doc.get("planar") else [],
             planar_margin=view.margin if doc.get("planar") else None,
             feasible=best.get("feasible", True), tolerance=doc.get("com_tolerance"),

@@ -18,7 +18,7 @@ from .body import rigid_part
 from .mujoco_model import SETTINGS, MujocoTable, SimSettings
 from .replay import replay, replay_start
 from .results import ReplayResult, ScanRow
-from .schedule import Schedule, best_yield_schedule, recommended_schedule
+from .schedule import Schedule, best_yield_schedule, cycle_yield_schedule, recommended_schedule
 
 
 def plan_settings(plan: PartPlan, settings: SimSettings = SETTINGS, ramp_s: float | None = None) -> SimSettings:

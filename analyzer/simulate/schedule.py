@@ -2,7 +2,8 @@
 
 The replayed strategy is the recommended one (``recommend.py``, the one rule every flag,
 summary column and page uses; stored in the part document as ``recommended``), or a pose's
-best-yield strategy (``best_yield_schedule``, yields.py).  For each of its steps the plan's model says which faces one
+best-yield strategy (``best_yield_schedule``, yields.py) or its best within a fixed cycle
+(``cycle_yield_schedule``).  For each of its steps the plan's model says which faces one
 wobble at that action may leave the part on: the resting faces reachable from its face in
 G_k (a wobble can chain transitions, and the flat table after it only adds G_0's).  A
 wobble that ends elsewhere is a transition outside the planner's model.  Faces are the
@@ -22,7 +23,7 @@ from ..errors import AnalyzerError
 from ..serialize import judged
 from ..beliefs import BeliefPlanner
 from ..strategy import Planner
-from ..yields import best_yields
+from ..yields import best_yields, cycle_yields
 
 
 @dataclass(frozen=True)
@@ -130,3 +131,28 @@ def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> t
     for i, step in enumerate(entry.odds.steps):
         schedule = schedule.with_tilt(i, step.tilt)
     return schedule, tuple(step.repetitions for step in entry.odds.steps)
+
+
+def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None) -> tuple:
+    """(schedule, wobbles per step) of pose ``pose``'s best strategy within the feeder's
+    fixed cycle (yields.py, ``cycle_search``): its front's entry with at most ``steps``
+    steps (None: the last, the best within ``max_wobbles``), each step at its tilt and
+    wobbled ``wobbles_per_step`` times.  AnalyzerError where ``best_yield_schedule`` has no
+    strategy, and where no entry has at most ``steps`` steps."""
+    cycle = cycle_yields(plan)
+    if cycle is None or (not cycle.poses and cycle.note):
+        raise AnalyzerError("best yields within a fixed cycle: "
+                            + ("the plan has no probabilities or is quasi-static (--model dynamic)"
+                               if cycle is None else cycle.note))
+    if not 0 <= pose < plan.poses.n:
+        raise AnalyzerError(f"pose {pose} does not exist (the part has {plan.poses.n} poses)")
+    entry = next((c for c in cycle.poses if c.pose == pose), None)
+    front = [] if entry is None else [e for e in entry.front if steps is None or len(e.actions) <= steps]
+    if not front:
+        raise AnalyzerError(f"pose {pose}: no strategy{'' if steps is None else f' of at most {steps} steps'} "
+                            f"within {cycle.wobbles} wobbles a step brings the part there more often than it lies "
+                            "there as dropped; nothing to replay")
+    schedule = Schedule(plan, front[-1].actions, entry.faces)
+    for i, tilt in enumerate(front[-1].tilts):
+        schedule = schedule.with_tilt(i, tilt)
+    return schedule, (cycle.wobbles,) * len(front[-1].actions)
