@@ -6,6 +6,7 @@ from the document's values, not by the report's own helpers."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 import subprocess
 
 import html5lib
@@ -22,6 +23,7 @@ from analyzer.shapes import Coin, box
 from analyzer.simulate.run import simulate_plan
 
 NS = "{http://www.w3.org/1999/xhtml}"
+MESHES_DIR = Path(__file__).resolve().parent / "meshes"
 FEEDER = dict(tilt_accuracy_deg=2.0, max_tilt_deg=80.0, max_wobbles=4)
 
 
@@ -187,3 +189,37 @@ def test_where_the_wobble_physics_and_the_plan_part_ways_the_page_and_plan_say_s
     assert "at step 1 (86.30°) the wobble physics takes a part from face 1" in lines
     # Where the two agree (the coin), nothing is said.
     assert disagreements(coin, coin["recommended"]) == [] and page(coin).find(".//*[@id='disagree']") is None
+
+
+def test_the_best_yields_within_the_fixed_cycle_on_the_page():
+    """A dynamic plan's page: the poses table's column of the best yield within the
+    feeder's wobbles a step (the last front entry, the drop share where none), and the
+    block of fronts (text.cycle_yield_lines, checked in tests/test_cycle_yields.py)."""
+    from analyzer import PlanParams
+
+    plan = analyze_part(MESHES_DIR / "angle_block.STL", params=PlanParams(model="dynamic"),
+                        feeder=Feeder(wobbles_per_step=6))
+    doc = plan_to_dict(plan, part="angle_block")
+    doc["status"] = "ok"
+    tree = page(doc)
+    table = tree.find(".//*[@id='poses']")
+    heads = [" ".join("".join(th.itertext()).split()) for th in table.iter(f"{NS}th")]
+    assert heads[-1] == "within 6 wobbles a step"
+    fronts = {p["pose"]: p["front"] for p in doc["best_yields"]["fixed_cycle"]["poses"]}
+    drops = {p["id"]: p["drop_probability"] for p in doc["poses"]}
+    rows = [[" ".join("".join(td.itertext()).split()) for td in tr.iter(f"{NS}td")] for tr in table.iter(f"{NS}tr")][1:]
+    assert len(rows) == len(drops)
+    for cells in rows:
+        pose = int(cells[0].split()[0])
+        want = fronts[pose][-1]["yield"] if fronts.get(pose) else drops[pose]
+        assert cells[-1] == pct(want), pose
+    assert any(fronts.values())
+    block = text_of(tree, "cycle-yields")
+    assert block.startswith("Best yields within 6 wobbles a step")
+    best = max((p for p in fronts.values() if p), key=lambda f: f[-1]["yield"])[-1]
+    assert pct(best["yield"]) in block
+    # A quasi-static plan has no such search: no column, no block.
+    quasi = analysed("brick")[1]
+    tree = page(quasi)
+    assert tree.find(".//*[@id='cycle-yields']") is None
+    assert not any("wobbles a step" in "".join(th.itertext()) for th in tree.iter(f"{NS}th"))

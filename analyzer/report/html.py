@@ -166,17 +166,22 @@ def _diff(run: RunView, compare: dict | None) -> dict | None:
 def _poses(view: PartView) -> list:
     """The part's poses (poses.py: its resting faces up to its symmetry) for the page's
     first table: faces, whether a strategy can force it, whether the recommended one ends in it,
-    and its best yield (yields.py; the drop share where lying as dropped does best)."""
+    its best yield and its best within the fixed cycle (yields.py; the drop share where lying
+    as dropped does best)."""
     forced = {o["pose"]: o for o in view.doc.get("orientable_poses", [])}
     ends = set((view.best or {}).get("poses") or [])
     best = view.doc.get("best_yields")
     # (No search made, its note says why: no column.)
     listed = {b["pose"]: b for b in best["poses"]} if best is not None and (best["poses"] or not best["note"]) else None
+    cycle = (best or {}).get("fixed_cycle")
+    within = {b["pose"]: b["front"][-1]["yield"] for b in cycle["poses"] if b["front"]} \
+        if cycle is not None and (cycle["poses"] or not cycle["note"]) else None
     return [{"id": p["id"], "faces": faces_text(p["faces"], 8), "area": p["area"], "forced": p["id"] in forced,
              "drop": p.get("drop_probability"),
              "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends,
              "best": None if listed is None else listed[p["id"]]["settled_yield"] if p["id"] in listed
-             else p.get("drop_probability")}
+             else p.get("drop_probability"),
+             "cycle": None if within is None else within.get(p["id"], p.get("drop_probability"))}
             for p in view.doc.get("poses", [])]
 
 
