@@ -227,7 +227,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
              for _, t in steps]
     wanted = _wanted(poses, target)
-    _, proven, levels = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=True)
+    _, proven, levels = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=True,
+                                keep=1)
 
     def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (the full kernels')
         d = settled = np.asarray(start, dtype=np.float64)
@@ -297,13 +298,15 @@ def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray
     return d
 
 
-def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repeat: bool) -> tuple:
+def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES) -> tuple:
     """(per target, the equally best sequences of move indices (at most TIES, in the order
     fewest steps, then lowest indices); whether the search finished; per number of steps d
     searched, (per target the best yield with at most d steps, its first sequence)) over
     sequences of at most ``max_steps`` of ``moves`` ([(forward, backward)]: a step's map of distributions
     (m, n) and of values (n, targets)), from ``start``; ``repeat``: whether a move may
-    follow itself (not a settled step, whose limit is idempotent)."""
+    follow itself (not a settled step, whose limit is idempotent); ``keep``: the ties kept
+    per target (1 where nothing but the yield tells them apart: sequences of one length
+    that leave the same distribution are then one, the first kept)."""
     n = len(start)
     goal = np.zeros((n, len(targets)))
     for j, faces in enumerate(targets):
@@ -323,7 +326,7 @@ def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repea
     for depth in range(max_steps + 1):
         if not seqs:
             break
-        _record(seqs, dists @ goal, best, ties)
+        _record(seqs, dists @ goal, best, ties, keep)
         # (Exact for at most ``depth`` steps: a sequence cut before could not beat the best
         # of fewer steps with any continuation.)
         levels.append((best.copy(), [t[0] if t else None for t in ties]))
@@ -332,8 +335,8 @@ def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repea
         left = max_steps - depth
         # (The best has grown since these were kept: those none of whose continuations can
         # do better go now.)
-        keep = _open(dists @ bounds[left], best, ties)
-        seqs, dists = [s for s, k in zip(seqs, keep) if k], dists[keep]
+        hope = _open(dists @ bounds[left], best, ties, keep)
+        seqs, dists = [s for s, k in zip(seqs, hope) if k], dists[hope]
         children = []
         for i, (forward, _) in enumerate(moves):
             rows = [r for r, s in enumerate(seqs) if repeat or not s or s[-1] != i]
@@ -343,15 +346,19 @@ def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repea
             if not rows:
                 continue
             after = forward(dists[rows])
-            hopeful = _open(after @ bounds[left - 1], best, ties)
+            hopeful = _open(after @ bounds[left - 1], best, ties, keep)
             children += [(seqs[r] + (i,), after[j]) for j, r in enumerate(rows) if hopeful[j]]
         children.sort(key=lambda c: c[0])  # (fewest steps, then lowest indices: the ties' order)
         seqs = [c[0] for c in children]
         dists = np.array([c[1] for c in children]).reshape(len(children), n)
+        if keep == 1 and len(seqs) > 1:  # (the same distribution has the same continuations)
+            _, first = np.unique(np.round(dists, 12), axis=0, return_index=True)
+            first.sort()
+            seqs, dists = [seqs[i] for i in first], dists[first]
     return ties, True, levels
 
 
-def _record(seqs: list, y: np.ndarray, best: np.ndarray, ties: list) -> None:
+def _record(seqs: list, y: np.ndarray, best: np.ndarray, ties: list, keep: int) -> None:
     """Take the yields ``y`` (len(seqs), targets) of one level's sequences (in order) into
     each target's best and ties: a level's largest yield beyond the best found starts the
     ties afresh, and the sequences within TOL of the best join them while there is room."""
@@ -360,15 +367,15 @@ def _record(seqs: list, y: np.ndarray, best: np.ndarray, ties: list) -> None:
         top = col.max()
         if top > best[j] + TOL:
             best[j], ties[j] = top, []
-        if len(ties[j]) < TIES and top >= best[j] - TOL:
-            ties[j] += [seqs[i] for i in np.flatnonzero(col >= best[j] - TOL)[:TIES - len(ties[j])]]
+        if len(ties[j]) < keep and top >= best[j] - TOL:
+            ties[j] += [seqs[i] for i in np.flatnonzero(col >= best[j] - TOL)[:keep - len(ties[j])]]
 
 
-def _open(bound: np.ndarray, best: np.ndarray, ties: list) -> np.ndarray:
+def _open(bound: np.ndarray, best: np.ndarray, ties: list, keep: int) -> np.ndarray:
     """Per sequence (the rows of ``bound``, (m, targets): the most its continuations can
     reach), whether it may still beat some target's best found, or tie it while that
     target's ties are not all kept."""
-    room = np.array([len(t) < TIES for t in ties])
+    room = np.array([len(t) < keep for t in ties])
     return ((bound > best + TOL) | ((bound >= best - TOL) & room)).any(axis=1)
 
 

@@ -159,7 +159,7 @@ def _check_front(plan, cycle, tol):
 
 @pytest.mark.parametrize("path,wobbles,steps", [(MESHES / "angle_block.STL", 40, 3),
                                                 (DEMO / "brackets" / "l_bracket.stl", 3, 3),
-                                                (MESHES / "featuretype.STL", 12, 2)],
+                                                (MESHES / "featuretype.STL", 12, 3)],
                          ids=["angle_block", "l_bracket", "feature"])
 def test_front_is_what_enumerating_every_sequence_finds(path, wobbles, steps):
     plan = analyze_part(path, feeder=Feeder(max_wobbles=steps, wobbles_per_step=wobbles))
