@@ -6,7 +6,10 @@ runs, so both see the same machine load), and their ratio against the rest (the 
 it was: the target is at most 0.5), with the block's own split (drop model, wobble kernels,
 Markov chains, kernel check), and what the best yields' search (``yields.best_yields``, not
 part of analyze_part: the tilts of every performable action and the search; the document
-makes it for dynamic-model plans only) costs after it on the same plan.  Times are CPU seconds of this process.
+makes it for dynamic-model plans only) costs after it on the same plan, and then the search
+within a fixed cycle (``yields.cycle_yields``: the full kernels of the tilts its strategies
+use beyond the plan's and the search; the document makes it after the best yields).  Times
+are CPU seconds of this process.
 
     python benchmarks/bench_probabilities.py [--quick] [--repeat N]
 """
@@ -29,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import SHARED, generated_meshes  # noqa: E402
 
 import analyzer.probability as probability  # noqa: E402
-from analyzer import analyze_part, best_yields  # noqa: E402
+from analyzer import analyze_part, best_yields, cycle_yields  # noqa: E402
 
 PARTS = ("drop", "kernel_of", "moves", "settling", "worst", "kernel_check")
 
@@ -84,7 +87,8 @@ def main(argv=None) -> None:
           f"{os.getloadavg()[0]:.1f}, Python {platform.python_version()}, numpy {np.__version__}")
     timer = Timer()
     head = (f"{'file':24s} {'tri':>7s} {'n':>5s} {'rest':>5s} {'total s':>8s} {'prob s':>7s} {'ratio':>6s} "
-            f"{'<=0.5':>5s} | {'drop':>6s} {'moves':>6s} {'chains':>6s} {'check':>6s}  kernels | {'yields s':>8s}")
+            f"{'<=0.5':>5s} | {'drop':>6s} {'moves':>6s} {'chains':>6s} {'check':>6s}  kernels | {'yields s':>8s} "
+            f"{'cycle s':>7s}")
     with tempfile.TemporaryDirectory() as tmp:
         paths = generated_meshes(Path(tmp), args.quick)
         paths += sorted(p for p in SHARED.iterdir() if p.suffix.lower() in (".stl", ".obj") and p.stat().st_size > 0)
@@ -106,10 +110,13 @@ def main(argv=None) -> None:
             t = time.process_time()
             best_yields(plan, any_model=True)  # (the plan's own wobbles; the document searches dynamic plans only)
             search = time.process_time() - t
+            t = time.process_time()
+            cycle_yields(plan, any_model=True)  # (after the best yields, as the document makes them)
+            cycle = time.process_time() - t
             print(f"{path.name:24s} {tri:7d} {plan.faces.n:5d} {int(plan.hierarchy.resting.sum()):5d} {total:8.4f} "
                   f"{block:7.4f} {ratio:6.2f} {'yes' if ratio <= 0.5 else 'NO':>5s} | {split.get('drop', 0):6.3f} "
                   f"{split.get('moves_at', 0):6.3f} {chains:6.3f} {split.get('kernel_check', 0):6.3f}  {kernels} actions"
-                  f" | {search:8.4f}",
+                  f" | {search:8.4f} {cycle:7.4f}",
                   flush=True)
         print(f"\nratio = probability block / the rest of analyze_part; target <= 0.5; "
               f"median {np.median(ratios):.2f}, max {max(ratios):.2f}")
