@@ -166,9 +166,10 @@ class CycleYield:
                     last: the best within ``max_wobbles`` steps).
     planner:        a forced pose (or reached target): the planner's strategy within the
                     cycle at the plan's tilts (None if not forced, or beyond the feeder).
-    forced, proven: as ``BestYield``'s (proven on the candidate tilts' kernels, which the
-                    dynamic model makes to ``sweep.CHOICE_PSI_TOL``: the yields given are
-                    the full kernels', within about 1e-5 of those searched).
+    forced, proven: as ``BestYield``'s.  Every yield is that of the kernels searched, the
+                    candidate tilts' (``Wobbling.candidate_chains``: the dynamic model
+                    makes them to ``sweep.CHOICE_PSI_TOL``, within 5e-5 of its full
+                    kernels' on the parts measured, docs/theory.md).
     """
 
     pose: int | None
@@ -230,11 +231,10 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     _, proven, levels = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=True,
                                 keep=1)
 
-    def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (the full kernels')
+    def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (on the kernels searched)
         d = settled = np.asarray(start, dtype=np.float64)
         for _, t in strategy:
-            chain = wobbling.chain_at(t)
-            d, settled = chain.after(d, budget), chain.limit(settled)
+            d, settled = rough[t].after(d, budget), rough[t].limit(settled)
         return CycleStrategy(actions=tuple(k for k, _ in strategy), tilts=tuple(t for _, t in strategy),
                               yield_=_share(d, faces), settled=_share(settled, faces))
     out = []

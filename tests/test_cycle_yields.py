@@ -225,7 +225,8 @@ def test_monte_carlo_of_the_front_on_a_dynamic_plan():
     for c in cycle.poses:
         for e in c.front:
             face = rng.choice(len(plan.probabilities.start), size=parts, p=plan.probabilities.start)
-            for t in e.tilts:
+            for t in e.tilts:  # (the full kernels, not the coarser ones searched: within 5e-5)
+                w.chain_at(t)
                 kern = w.kernel(t)
                 cum = np.cumsum(kern if isinstance(kern, np.ndarray) else kern.toarray(), axis=1)
                 for _ in range(6):
