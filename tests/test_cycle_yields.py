@@ -336,3 +336,24 @@ def test_manifest_and_command_line_take_wobbles_per_step(tmp_path, capsys):
     assert doc["feeder"]["wobbles_per_step"] == 7 == doc["best_yields"]["fixed_cycle"]["wobbles_per_step"]
     assert main(["plan", str(tmp_path / "a.stl"), "--wobbles-per-step", "0"]) == 2
     assert "wobbles_per_step must be a positive integer, got 0" in capsys.readouterr().err
+
+
+def test_a_target_gets_its_front_within_the_cycle():
+    # A target that is one pose's faces gets that pose's front; the union of two poses does
+    # at least as well as either, and the text names it first.
+    plan = analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"), target="4",
+                        feeder=Feeder(wobbles_per_step=6))
+    cycle = yields.cycle_yields(plan)
+    t, pose4 = cycle.target, next(c for c in cycle.poses if c.faces == (4,))
+    assert t.pose is None and t.faces == (4,)
+    assert [(e.actions, e.tilts, e.yield_) for e in t.front] == [(e.actions, e.tilts, e.yield_) for e in pose4.front]
+    both = yields.cycle_yields(analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"),
+                                            target="4,5", feeder=Feeder(wobbles_per_step=6)))
+    five = next(c for c in both.poses if c.faces == (5,))
+    assert both.target.faces == (4, 5)
+    assert both.target.front[-1].yield_ >= max(pose4.front[-1].yield_, five.front[-1].yield_) - 1e-12
+    doc = plan_to_dict(analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"), target="4,5",
+                                    feeder=Feeder(wobbles_per_step=6)), "a")
+    fc = doc["best_yields"]["fixed_cycle"]
+    assert fc["target"]["faces"] == [4, 5] and "pose" not in fc["target"]
+    assert cycle_yield_lines(doc)[1].startswith("  the target (faces {4, 5}): ")
