@@ -224,7 +224,9 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
         # (One candidate: the plan's rule took the spectrum's tilt, as ``Wobbling.tilts`` does.)
         tilts = sorted(set(cands) | {own}, key=lambda t: (abs(t - own), t)) if len(cands) > 1 else [own]
         steps += [(k, t) for t in tilts]
-    rough = wobbling.candidate_chains({t for _, t in steps})
+    # (With the planner's tilts, whichever actions it uses: its strategy is evaluated too.)
+    rough = wobbling.candidate_chains({t for _, t in steps} | {wobbling.chosen[k] for s in mine.values()
+                                                                for k in s.actions})
     moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
              for _, t in steps]
     wanted = _wanted(poses, target)
@@ -299,7 +301,7 @@ def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray
 
 
 def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES) -> tuple:
-    """(per target, the equally best sequences of move indices (at most TIES, in the order
+    """(per target, the equally best sequences of move indices (at most ``keep``, in the order
     fewest steps, then lowest indices); whether the search finished; per number of steps d
     searched, (per target the best yield with at most d steps, its first sequence)) over
     sequences of at most ``max_steps`` of ``moves`` ([(forward, backward)]: a step's map of distributions
