@@ -155,16 +155,19 @@ def cycle_yield_lines(doc: dict) -> list:
             if budget["note"] else []
     reps = budget["wobbles_per_step"]
 
+    def pct(p: float) -> str:  # (near certain, more digits: a forced pose's strategies differ there)
+        return f"{100 * p:.6g} %" if 0.999 <= p < 1 else _percent(p)
+
     def how(b) -> str:
         if not b["front"]:
             return "no wobble within the cycle does better than lying as dropped"
-        said = "; ".join(f"{_percent(e['yield'])} in {e['length']} step{'s' if e['length'] > 1 else ''} at "
+        said = "; ".join(f"{pct(e['yield'])} in {e['length']} step{'s' if e['length'] > 1 else ''} at "
                          + ", ".join(f"{t:.2f}°" for t in e["tilts_deg"]) + f" ({e['cycle_s']:g} s)"
                          for e in b["front"])
         own = b["planner"]
         if own is not None and not any((e["strategy"], e["tilts_deg"]) == (own["strategy"], own["tilts_deg"])
                                        for e in b["front"]):
-            said += (f"; the planner's strategy {_percent(own['yield'])} within the cycle "
+            said += (f"; the planner's strategy {pct(own['yield'])} within the cycle "
                      f"({_percent(own['settled_yield'])} once settled)")
         return said + ("" if b["proven"] else "; best found")
     entries = [(f"the target ({faces_text(budget['target']['faces'])})", budget["target"])] \

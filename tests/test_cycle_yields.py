@@ -280,7 +280,9 @@ def test_text_lines(dynamic_doc):
     top = max((p for p in fc["poses"] if p["front"]), key=lambda p: (p["front"][-1]["yield"], -p["pose"]))
     line = next(x for x in lines if x.strip().startswith(f"pose {top['pose']} "))
     last = top["front"][-1]
-    assert f"{100 * last['yield']:.4g} % in {last['length']} step" in line
+    # (Four significant digits; six near certain, where a forced pose's strategies differ.)
+    said = f"{100 * last['yield']:.6g}" if 0.999 <= last["yield"] < 1 else f"{100 * last['yield']:.4g}"
+    assert f"{said} % in {last['length']} step" in line
     assert ", ".join(f"{t:.2f}°" for t in last["tilts_deg"]) in line
     # A forced pose's line names the planner's strategy where the front does not hold it.
     for p in fc["poses"]:
@@ -291,7 +293,8 @@ def test_text_lines(dynamic_doc):
         apart = all((e["strategy"], e["tilts_deg"]) != (own["strategy"], own["tilts_deg"]) for e in p["front"])
         assert ("the planner's strategy" in said[0]) == apart, said[0]
         if apart:
-            assert f"the planner's strategy {100 * own['yield']:.4g} % within the cycle" in said[0]
+            digits = 6 if 0.999 <= own["yield"] < 1 else 4
+            assert f"the planner's strategy {100 * own['yield']:.{digits}g} % within the cycle" in said[0]
     assert any(p["planner"] is not None for p in fc["poses"])
     # The block is in the plan's text answer.
     from analyzer.text import answer
