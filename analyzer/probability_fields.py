@@ -154,5 +154,12 @@ def cycle_yield_fields(budget, spectrum, deg) -> dict | None:
             "target": None if budget.target is None else entry(budget.target)}
 
 
+def cycle_ranked(fixed_cycle: dict) -> list:
+    """The poses of a document's ``best_yields.fixed_cycle`` that some strategy within the
+    cycle serves (a front), the highest best yield within the cycle first (its last front
+    entry's), then the lowest pose: the one ranking the text, the page and the summary use."""
+    return sorted((b for b in fixed_cycle["poses"] if b["front"]), key=lambda b: (-b["front"][-1]["yield"], b["pose"]))
+
+
 def _distribution(p: np.ndarray) -> list:
     return [[f, _p(p[f])] for f in np.flatnonzero(np.round(p, 9) > 0).tolist()]

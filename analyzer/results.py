@@ -18,6 +18,7 @@ import pandas as pd
 from .catalog import PartSpec, part_stem
 from .fileio import write_atomic, write_if_changed
 from .flags import failure_flags
+from .probability_fields import cycle_ranked
 from .serialize import dumps, face_records
 
 SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientable", "min_outcome_size",
@@ -94,10 +95,10 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
             row.update(best_yield_pose=top["pose"], best_yield=top["settled_yield"])
         # The highest yield within the feeder's wobbles a step, over every pose (a forced one
         # too: its fixed cycle may fall short of certain).
-        within = [b for b in ((doc.get("best_yields") or {}).get("fixed_cycle") or {}).get("poses", ()) if b["front"]]
-        if within:
-            top = max(within, key=lambda b: (b["front"][-1]["yield"], -b["pose"]))
-            row.update(cycle_yield_pose=top["pose"], cycle_yield=top["front"][-1]["yield"])
+        cycle = (doc.get("best_yields") or {}).get("fixed_cycle")
+        ranked = cycle_ranked(cycle) if cycle is not None else []
+        if ranked:
+            row.update(cycle_yield_pose=ranked[0]["pose"], cycle_yield=ranked[0]["front"][-1]["yield"])
     return row
 
 

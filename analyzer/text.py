@@ -16,7 +16,7 @@ import math
 from .advice import advice_lines
 from .analyze import PartPlan
 from .margins import percent
-from .probability_fields import disagreements
+from .probability_fields import cycle_ranked, disagreements
 from .serialize import face_records
 from .table_speed import ramp_words
 
@@ -172,8 +172,9 @@ def cycle_yield_lines(doc: dict) -> list:
         return said + ("" if b["proven"] else "; best found")
     entries = [(f"the target ({faces_text(budget['target']['faces'])})", budget["target"])] \
         if budget.get("target") is not None else []
-    # The highest best yields first, a few of them (a CAD part may have dozens of poses).
-    ranked = sorted(budget["poses"], key=lambda b: (-(b["front"][-1]["yield"] if b["front"] else 0.0), b["pose"]))
+    # The highest best yields first, a few of them (a CAD part may have dozens of poses); a
+    # forced pose nothing within the cycle serves, last.
+    ranked = cycle_ranked(budget) + [b for b in budget["poses"] if not b["front"]]
     entries += [(f"pose {b['pose']} ({faces_text(b['faces'])})", b) for b in ranked[:BEST_YIELDS_SHOWN]]
     more = len(ranked) - min(len(ranked), BEST_YIELDS_SHOWN)
     return [f"Best yields within {reps} wobbles a step (a line with a fixed cycle; the best in each number "

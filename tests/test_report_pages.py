@@ -217,7 +217,8 @@ def test_the_best_yields_within_the_fixed_cycle_on_the_page():
     block = text_of(tree, "cycle-yields")
     assert block.startswith("Best yields within 6 wobbles a step")
     best = max((p for p in fronts.values() if p), key=lambda f: f[-1]["yield"])[-1]
-    assert pct(best["yield"]) in block
+    digits = 6 if 0.999 <= best["yield"] < 1 else 4  # (more digits near certain)
+    assert f"{100 * best['yield']:.{digits}g} %" in block
     # A quasi-static plan has no such search: no column, no block.
     quasi = analysed("brick")[1]
     tree = page(quasi)
