@@ -169,10 +169,14 @@ class Wobbling:
                 self.made[tilt] = (m, p, markov.Chain(p, self.stable))
 
     def candidate_chains(self, tilts) -> dict:
-        """{tilt: chain} at the candidate tilts ``_choose`` weighs (and the budget search,
-        yields.py): the kernels' own."""
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs: the kernels' own."""
         self._make(tilts)
         return {t: self.made[t][2] for t in tilts}
+
+    def chains_together(self, tilts) -> dict:
+        """{tilt: chain} at ``tilts`` as no earlier question changes them (the search within
+        a fixed cycle, yields.py): the closed-form kernels depend on their tilt alone."""
+        return self.candidate_chains(tilts)
 
     def kernel(self, tilt: float):
         """The kernel at ``tilt`` (one already made: ``_make``), dense or CSR."""
@@ -315,18 +319,30 @@ class DynamicWobbling(Wobbling):
         self._setup(faces, transitions, com, feeder)
         self.part, self.samples = part, samples
         # self.made: tilt -> ((faces, share) rolling away, kernel, its chain); self.rough:
-        # the same at the candidate tilts, coarser (``candidate_chains``).
+        # the same at the candidate tilts, coarser (``candidate_chains``); self.together:
+        # sorted tilts -> {tilt: chain} made in one pass (``chains_together``).
         self.rough: dict = {}
+        self.together: dict = {}
 
     def _make(self, tilts) -> None:
         self.made.update(self._kernels(sorted(set(tilts) - set(self.made)), KERNEL_PSI_TOL))
 
     def candidate_chains(self, tilts) -> dict:
-        """{tilt: chain} at the candidate tilts ``_choose`` weighs (and the budget search),
-        from kernels whose boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (about a
-        quarter of the cost; the chosen tilt's kernel is then made in full)."""
+        """{tilt: chain} at the candidate tilts ``_choose`` weighs, from kernels whose
+        boundaries are narrowed to ``sweep.CHOICE_PSI_TOL`` only (about a quarter of the
+        cost; the chosen tilt's kernel is then made in full)."""
         self.rough.update(self._kernels(sorted(set(tilts) - set(self.rough)), CHOICE_PSI_TOL))
         return {t: self.rough[t][2] for t in tilts}
+
+    def chains_together(self, tilts) -> dict:
+        """{tilt: chain} at ``tilts``, to ``CHOICE_PSI_TOL``, made in one pass of their own:
+        the sweep refines its directions for every tilt of a pass at once, so a kernel
+        depends on the tilts made with it (up to 2.8e-4 an entry on polytope C), and a plan
+        from the cache, whose tilts are chosen in other passes, must get the same answer."""
+        key = tuple(sorted(set(tilts)))
+        if key not in self.together:
+            self.together[key] = {t: made[2] for t, made in self._kernels(list(key), CHOICE_PSI_TOL).items()}
+        return self.together[key]
 
     def _kernels(self, new: list, tol: float) -> dict:
         """{tilt: ((faces, share) rolling away, kernel, its chain)} at the tilts ``new``."""

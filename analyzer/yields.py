@@ -166,10 +166,10 @@ class CycleYield:
                     last: the best within ``max_wobbles`` steps).
     planner:        a forced pose (or reached target): the planner's strategy within the
                     cycle at the plan's tilts (None if not forced, or beyond the feeder).
-    forced, proven: as ``BestYield``'s.  Every yield is that of the kernels searched, the
-                    candidate tilts' (``Wobbling.candidate_chains``: the dynamic model
-                    makes them to ``sweep.CHOICE_PSI_TOL``, within 5e-5 of its full
-                    kernels' on the parts measured, docs/theory.md).
+    forced, proven: as ``BestYield``'s.  Every yield is that of the kernels searched
+                    (``Wobbling.chains_together``: the dynamic model makes them to
+                    ``sweep.CHOICE_PSI_TOL``, within 5e-5 of its full kernels' on the parts
+                    measured, docs/theory.md).
     """
 
     pose: int | None
@@ -225,8 +225,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
         tilts = sorted(set(cands) | {own}, key=lambda t: (abs(t - own), t)) if len(cands) > 1 else [own]
         steps += [(k, t) for t in tilts]
     # (With the planner's tilts, whichever actions it uses: its strategy is evaluated too.)
-    rough = wobbling.candidate_chains({t for _, t in steps} | {wobbling.chosen[k] for s in mine.values()
-                                                                for k in s.actions})
+    rough = wobbling.chains_together({t for _, t in steps} | {wobbling.chosen[k] for s in mine.values()
+                                                               for k in s.actions})
     moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
              for _, t in steps]
     wanted = _wanted(poses, target)
