@@ -1,0 +1,94 @@
+"""The best yields within a fixed cycle (analyzer/yields.py, ``cycle_search``) replayed in MuJoCo.
+
+A line with a fixed cycle wobbles every step the same number of times (the feeder's
+``wobbles_per_step``, 40 by default) whether or not the part has settled.  For one pose of
+each part this replays, from random drops (or every resting face), the strategies of the pose's front within the
+cycle (the best with 1, 2, ... steps, each step at the tilt the search chose) and, where the
+planner forces the pose, the planner's own strategy at the plan's tilts within the same
+cycle.  Each row gives how many replays ended in the pose beside what the dynamic model's
+wobble kernels expect for the same starts and counts (``ReplayResult.model_success_rate``)
+and the model's yield within the cycle.  The simulator knows nothing of the model.
+
+    python validation/cycle_yields_mujoco.py                         # the table in validation/README.md
+    python validation/cycle_yields_mujoco.py --only C --drops 0 --max-steps 2    # from every resting face
+
+Angles in degrees at every interface.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from analyzer import PlanParams, analyze_part
+from analyzer.feeder import Feeder
+from analyzer.meshio import load_mesh
+from analyzer.shapes import convex_mesh, random_polytope
+from analyzer.simulate.body import rigid_part
+from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable
+from analyzer.simulate.replay import replay
+from analyzer.simulate.run import plan_settings
+from analyzer.simulate.schedule import Schedule
+from analyzer.yields import cycle_yields
+
+ROOT = Path(__file__).resolve().parent.parent
+#: (name, mesh maker, pose): polytope C (validation/replay_plans.py's seed 38, 16 points),
+#: whose planner's strategy for pose 2 is certain once settled and not within 40 wobbles a
+#: step; angle_block's pose 4, which no strategy forces.
+PARTS = [("C", lambda: convex_mesh(random_polytope(np.random.default_rng(38), 16)), 2),
+         ("angle_block", lambda: load_mesh(ROOT / "tests" / "meshes" / "angle_block.STL"), 4)]
+
+
+def strategies(cycle, pose: int, max_steps: int | None) -> tuple:
+    """(the pose's CycleYield, [(label, CycleStrategy)]): the planner's strategy within the
+    cycle (if it forces the pose), then the front's."""
+    entry = next(c for c in cycle.poses if c.pose == pose)
+    out = [("planner", entry.planner)] if entry.planner is not None else []
+    return entry, out + [("front", e) for e in entry.front if max_steps is None or len(e.actions) <= max_steps]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", help="only the parts whose name contains this")
+    ap.add_argument("--drops", type=int, default=13, help="random drops per strategy (default 13; 0: from every "
+                    "resting face once instead, as the replay table of issue 12)")
+    ap.add_argument("--max-steps", type=int, help="only the front's strategies of at most this many steps")
+    ap.add_argument("--wobbles-per-step", type=int, default=Feeder().wobbles_per_step,
+                    help="the cycle's wobbles a step (default the feeder's, %(default)s)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    starts = f"{args.drops} random drops" if args.drops else "every resting face"
+    print(f"MuJoCo, model dynamic, seed {args.seed}, {starts} per strategy\n")
+    print("| part | pose (faces) | strategy | actions (tilts) | wobbles a step | model's yield within the cycle | "
+          "settled | ended in the pose (the model expects) | s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, make, pose in PARTS:
+        if args.only and args.only not in name:
+            continue
+        mesh = make()
+        plan = analyze_part(mesh, params=PlanParams(model="dynamic"), feeder=Feeder(wobbles_per_step=args.wobbles_per_step))
+        cycle = cycle_yields(plan)
+        entry, chosen = strategies(cycle, pose, args.max_steps)
+        settings = plan_settings(plan, SETTINGS)
+        table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
+        for label, s in chosen:
+            t0 = time.time()
+            sched = Schedule(plan, s.actions, entry.faces)
+            for i, tilt in enumerate(s.tilts):
+                sched = sched.with_tilt(i, tilt)
+            counts = (cycle.wobbles,) * len(s.actions)
+            r = replay(table, sched, name, settings=settings, wobbles=counts, drops=args.drops or None, seed=args.seed)
+            tilts = ", ".join(f"{math.degrees(t):.2f}°" for t in s.tilts)
+            print(f"| {name} | {pose} ({', '.join(map(str, entry.faces))}) | {label} | {list(s.actions)} ({tilts}) | "
+                  f"{cycle.wobbles} | {100 * s.yield_:.2f} % | {100 * s.settled:.2f} % | "
+                  f"{r.n_success}/{len(r.starts)} ({r.model_success_rate * len(r.starts):.1f}) | "
+                  f"{time.time() - t0:.0f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
