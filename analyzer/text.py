@@ -159,11 +159,9 @@ def cycle_yield_lines(doc: dict) -> list:
         return f"{100 * p:.6g} %" if 0.999 <= p < 1 else _percent(p)
 
     def how(b) -> str:
-        if not b["front"]:
-            return "no wobble within the cycle does better than lying as dropped"
         said = "; ".join(f"{pct(e['yield'])} in {e['length']} step{'s' if e['length'] > 1 else ''} at "
                          + ", ".join(f"{t:.2f}°" for t in e["tilts_deg"]) + f" ({e['cycle_s']:g} s)"
-                         for e in b["front"])
+                         for e in b["front"]) or "no strategy within the cycle does better than lying as dropped"
         own = b["planner"]
         if own is not None and not any((e["strategy"], e["tilts_deg"]) == (own["strategy"], own["tilts_deg"])
                                        for e in b["front"]):

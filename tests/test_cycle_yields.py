@@ -360,3 +360,17 @@ def test_a_target_gets_its_front_within_the_cycle():
     fc = doc["best_yields"]["fixed_cycle"]
     assert fc["target"]["faces"] == [4, 5] and "pose" not in fc["target"]
     assert cycle_yield_lines(doc)[1].startswith("  the target (faces {4, 5}): ")
+
+
+def test_text_of_a_forced_pose_nothing_within_the_cycle_serves():
+    # A forced pose whose front is empty (no strategy within the cycle gains 0.1 percentage
+    # point over lying as dropped) still says how its planner's strategy does there.
+    planner = {"strategy": [3], "length": 1, "tilts_deg": [41.5], "windows_deg": [[40.0, 43.0]], "yield": 0.2512,
+               "settled_yield": 1.0, "wobbles": 2, "cycle_s": 4.0}
+    doc = {"best_yields": {"fixed_cycle": {
+        "wobbles_per_step": 2, "actions_searched": [3], "moves_searched": 1, "note": "", "target": None,
+        "poses": [{"pose": 1, "faces": [1], "front": [], "planner": planner, "forced": True, "proven": True}]}}}
+    lines = cycle_yield_lines(doc)
+    assert lines[0].startswith("Best yields within 2 wobbles a step")
+    assert lines[1] == ("  pose 1 (face 1): no strategy within the cycle does better than lying as dropped; "
+                        "the planner's strategy 25.12 % within the cycle (100 % once settled)")
