@@ -36,10 +36,11 @@ from analyzer.simulate.schedule import Schedule
 from analyzer.yields import cycle_yields
 
 ROOT = Path(__file__).resolve().parent.parent
-#: (name, mesh maker, pose): polytope C (validation/replay_plans.py's seed 38, 16 points),
-#: whose planner's strategy for pose 2 is certain once settled and not within 40 wobbles a
-#: step; angle_block's pose 4, which no strategy forces.
+#: (name, mesh maker, pose): polytopes C and B (validation/replay_plans.py's seeds 38 and 21,
+#: 16 points), whose planner's strategies for poses 2 and 4 are certain once settled and not
+#: within 40 wobbles a step; angle_block's pose 4, which no strategy forces.
 PARTS = [("C", lambda: convex_mesh(random_polytope(np.random.default_rng(38), 16)), 2),
+         ("B", lambda: convex_mesh(random_polytope(np.random.default_rng(21), 16)), 4),
          ("angle_block", lambda: load_mesh(ROOT / "tests" / "meshes" / "angle_block.STL"), 4)]
 
 
@@ -48,7 +49,9 @@ def strategies(cycle, pose: int, max_steps: int | None) -> tuple:
     cycle (if it forces the pose), then the front's."""
     entry = next(c for c in cycle.poses if c.pose == pose)
     out = [("planner", entry.planner)] if entry.planner is not None else []
-    return entry, out + [("front", e) for e in entry.front if max_steps is None or len(e.actions) <= max_steps]
+    # (The planner's strategy where it stands in the front is replayed once.)
+    return entry, out + [("front", e) for e in entry.front
+                         if e is not entry.planner and (max_steps is None or len(e.actions) <= max_steps)]
 
 
 def main(argv=None) -> int:
