@@ -133,8 +133,9 @@ def cycle_yield_fields(budget, spectrum, deg) -> dict | None:
     """``best_yields.fixed_cycle`` (docs/catalog.md, "Best yields") of a ``yields.CycleYields``
     (None: no search): the wobbles a step, and per pose (and a declared target) its front of best
     strategies within it, each with its steps' tilts and windows, its yield within the cycle,
-    its settled yield, its wobbles and cycle time; a forced pose also the planner's strategy
-    within the same cycle."""
+    its settled yield, its wobbles and cycle time and its worst start face; a forced pose also
+    the planner's strategy within the same cycle; and the same front for the worst start
+    face's yield."""
     if budget is None:
         return None
     b, wobble_s = budget.wobbles, budget.feeder.wobble_s
@@ -143,15 +144,18 @@ def cycle_yield_fields(budget, spectrum, deg) -> dict | None:
         return {"strategy": list(e.actions), "length": len(e.actions), "tilts_deg": [deg(t) for t in e.tilts],
                 "windows_deg": [[deg(spectrum.window_lo[k]), deg(spectrum.window_hi[k])] for k in e.actions],
                 "yield": _p(e.yield_), "settled_yield": _p(e.settled), "wobbles": b * len(e.actions),
-                "cycle_s": round(b * len(e.actions) * wobble_s, 6) + 0.0}
+                "cycle_s": round(b * len(e.actions) * wobble_s, 6) + 0.0,
+                "worst_start": None if e.worst_face is None else {"face": e.worst_face, "yield": _p(e.worst_yield)}}
 
     def entry(y) -> dict:
         return {"faces": list(y.faces), "front": [strategy(e) for e in y.front],
                 "planner": None if y.planner is None else strategy(y.planner), "forced": y.forced,
-                "proven": y.proven}
+                "proven": y.proven, "worst_start_front": [strategy(e) for e in y.worst_front],
+                "worst_start_proven": y.worst_proven}
     return {"wobbles_per_step": b, "actions_searched": list(budget.actions), "moves_searched": budget.moves,
             "note": budget.note, "poses": [{"pose": y.pose, **entry(y)} for y in budget.poses],
-            "target": None if budget.target is None else entry(budget.target)}
+            "target": None if budget.target is None else entry(budget.target),
+            "start_faces": list(budget.starts), "worst_start_note": budget.worst_note}
 
 
 def cycle_ranked(fixed_cycle: dict) -> list:

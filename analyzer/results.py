@@ -26,13 +26,13 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
                    "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
-                   "best_yield_pose", "best_yield", "cycle_yield_pose", "cycle_yield")
+                   "best_yield_pose", "best_yield", "cycle_yield_pose", "cycle_yield", "cycle_worst_start_yield")
 #: summary.csv columns holding numbers (empty for failed parts).
 INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
                "orientable_poses", "symmetry_order", "n_advice", "repetitions", "best_yield_pose", "cycle_yield_pose")
 FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
                  "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
-                 "best_yield", "cycle_yield")
+                 "best_yield", "cycle_yield", "cycle_worst_start_yield")
 
 
 def json_path(part_id: str) -> str:
@@ -99,6 +99,10 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
         ranked = cycle_ranked(cycle) if cycle is not None else []
         if ranked:
             row.update(cycle_yield_pose=ranked[0]["pose"], cycle_yield=ranked[0]["front"][-1]["yield"])
+            # (The same pose from its worst start face: the best guarantee within the cycle.)
+            worst = ranked[0].get("worst_start_front") or ()
+            if worst:
+                row.update(cycle_worst_start_yield=worst[-1]["worst_start"]["yield"])
     return row
 
 

@@ -162,6 +162,7 @@ def cycle_yield_lines(doc: dict) -> list:
         said = "; ".join(f"{pct(e['yield'])} in {e['length']} step{'s' if e['length'] > 1 else ''} at "
                          + ", ".join(f"{t:.2f}°" for t in e["tilts_deg"]) + f" ({e['cycle_s']:g} s)"
                          for e in b["front"]) or "no strategy within the cycle does better than lying as dropped"
+        said += _worst_start(b, pct)
         own = b["planner"]
         if own is not None and not any((e["strategy"], e["tilts_deg"]) == (own["strategy"], own["tilts_deg"])
                                        for e in b["front"]):
@@ -180,6 +181,22 @@ def cycle_yield_lines(doc: dict) -> list:
             *[f"  {name}: {how(b)}" for name, b in entries]] \
         + ([f"  … and {more} more pose{'s' if more > 1 else ''} (--json: best_yields.fixed_cycle)"] if more else []) \
         + ([f"  ({budget['note']})"] if budget["note"] else [])
+
+
+def _worst_start(b: dict, pct) -> str:
+    """What a pose's fixed cycle leaves from the worst face a part may start on: its best
+    strategy's, and the best for that worst start where another strategy does better."""
+    last = b["front"][-1] if b["front"] else None
+    said = ""
+    if last is not None and last.get("worst_start") is not None:
+        worst = last["worst_start"]
+        said = (", the same from every start face" if worst["yield"] >= last["yield"] - 1e-9
+                else f", {pct(worst['yield'])} from face {worst['face']} alone")
+    top = (b.get("worst_start_front") or [None])[-1]
+    if top is not None and (last is None or (top["strategy"], top["tilts_deg"]) != (last["strategy"], last["tilts_deg"])):
+        said += (f"; from every start face at least {pct(top['worst_start']['yield'])} in {top['length']} "
+                 f"step{'s' if top['length'] > 1 else ''} at " + ", ".join(f"{t:.2f}°" for t in top["tilts_deg"]))
+    return said
 
 
 def margin_lines(doc: dict, entry: dict) -> list:

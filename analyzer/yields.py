@@ -23,8 +23,10 @@ the fewest expected wobbles, then the lowest action ids; a pose the planner forc
 the planner's strategy (``Poses.orientable``) where the feeder can perform it and no other
 does better.  A pose that does best as dropped (no step) is left out of the answer, unless
 forced; a declared target is searched as one more pose, the union of its faces.  Past
-``MAX_ACTIONS`` performable actions no search is made; past ``MAX_SEQUENCES`` sequences it
-stops and says its answers are the best found, not proven best.  ``search`` works with
+``MAX_ACTIONS`` performable actions no search is made; past ``MAX_SEQUENCES`` sequences (or
+``MAX_NUMBERS`` numbers in their distributions) it stops and says its answers are the best
+found, not proven best.  Within a fixed cycle (``cycle_search``) a second front ranks by the
+worst start face's yield.  ``search`` works with
 either model's kernel; ``best_yields`` gives the dynamic model's only, since the
 quasi-static models' best strategies failed in MuJoCo (``QUASI_STATIC_NOTE``).  Face ids as
 in ``hull.py``; radians inside.
@@ -43,8 +45,11 @@ from .spectrum import tilt_candidates
 
 #: Performable actions the search takes; a part with more gets no search (its note says so).
 MAX_ACTIONS = 40
-#: Sequences the search may look at for one part before it stops with the best found.
+#: Sequences the search may make for one part before it stops with the best found ...
 MAX_SEQUENCES = 100_000
+#: ... and numbers in their distributions (a sequence's: n faces times its starts, one for
+#: the start distribution, one per start face for the worst start face's): its memory.
+MAX_NUMBERS = 25_000_000
 #: Settled yields this close are equal (then the fewest steps, then expected wobbles decide).
 TOL = 1e-9
 #: Equally good sequences kept per pose for the expected wobbles to decide between.
@@ -131,7 +136,7 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
         if actions or p in mine or p is None:  # (a pose that does best as dropped is left out)
             out.append(BestYield(pose=p, faces=faces, actions=actions, settled=settled(actions),
                                  odds=wobbling.odds(actions, memo), forced=p in mine, proven=proven))
-    note = "" if proven else f"stopped after {MAX_SEQUENCES} sequences: the best found, not proven best"
+    note = "" if proven else STOPPED
     has_target = target is not None and bool(target.faces)
     return BestYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(sorted(chains)), feeder=feeder,
                       note=note, target=out[-1] if has_target else None)
@@ -147,12 +152,17 @@ class CycleStrategy:
     yield_:         the probability of ending in the pose after the cycle's wobbles at
                     every step, settled or not.
     settled:        the same steps each repeated until settled (their chains' limits).
+    worst_face, worst_yield: of the faces a part may start on (``CycleYields.starts``),
+                    the one the cycle leaves in the pose least often (the lowest id of
+                    equals), and that probability (None where too many to follow each).
     """
 
     actions: tuple
     tilts: tuple
     yield_: float
     settled: float
+    worst_face: int | None
+    worst_yield: float | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +176,11 @@ class CycleYield:
                     last: the best within ``max_wobbles`` steps).
     planner:        a forced pose (or reached target): the planner's strategy within the
                     cycle at the plan's tilts (None if not forced, or beyond the feeder).
+    worst_front:    the same for the worst start face's yield (``CycleStrategy.worst_yield``):
+                    per number of steps the strategy that leaves the pose least often from
+                    no start face, where it gains ``FRONT_GAIN`` on the one before; empty
+                    where that search was not made (``CycleYields.worst_note``).
+    worst_proven:   that search finished.
     forced, proven: as ``BestYield``'s.  Every yield is that of the kernels searched
                     (``Wobbling.chains_together``: the dynamic model makes them to
                     ``sweep.CHOICE_PSI_TOL``, within 5e-5 of its full kernels' on the parts
@@ -178,13 +193,18 @@ class CycleYield:
     planner: CycleStrategy | None
     forced: bool
     proven: bool
+    worst_front: tuple = ()
+    worst_proven: bool = False
 
 
 @dataclass(frozen=True)
 class CycleYields:
     """``BestYields`` for a line that wobbles every step ``wobbles`` times: the same poses
     (a strategy beats lying as dropped, or the planner forces it); ``moves``: how many
-    (action, tilt) steps were searched."""
+    (action, tilt) steps were searched; ``starts``: the faces a part may start on (those of
+    the start distribution), whose worst is each strategy's ``worst_yield``;
+    ``worst_note``: why the worst start face's search was not made or is not proven ('' if
+    it was made and finished)."""
 
     poses: tuple
     actions: tuple
@@ -193,7 +213,17 @@ class CycleYields:
     feeder: Feeder
     note: str = ""
     target: CycleYield | None = None
+    starts: tuple = ()
+    worst_note: str = ""
 
+
+#: The worst start face's search follows a distribution per start face: at most this many
+#: numbers a sequence (start faces times faces; a 1,280-face sphere resting on every face has
+#: 1.6 million, and its search took 94 s where the start distribution's took 0.7 s).
+WORST_START_NUMBERS = 250_000
+
+#: Start faces' yields this close to the least are all the worst (the lowest id is named).
+WORST_ROUNDOFF = 1e-12
 
 #: A longer strategy joins a pose's front within the cycle only if it leaves at least this
 #: much more of the parts in the pose (a step costs a whole step's wobbles).
@@ -230,37 +260,69 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
              for _, t in steps]
     wanted = _wanted(poses, target)
-    _, proven, levels = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=True,
-                                keep=1)
+    targets = [faces for _, faces in wanted]
+    _, proven, levels = _search(moves, start, targets, feeder.max_wobbles, repeat=True, keep=1)
+    # From each face a part may start on, alone: the worst start face's yield (what a
+    # replay from every resting face measures).  Its search makes a distribution per face.
+    starts = np.flatnonzero(np.asarray(start) > 0)
+    too_many = len(starts) * len(start) > WORST_START_NUMBERS
+    singles = np.zeros((0 if too_many else len(starts), len(start)))
+    singles[np.arange(len(singles)), starts[:len(singles)]] = 1.0
+    if too_many:
+        worst_proven, worst_levels = False, []
+        worst_note = (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
+                      f"{WORST_START_NUMBERS:,} numbers a sequence")
+    else:
+        _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1)
+        worst_note = "" if worst_proven else STOPPED
 
     def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (on the kernels searched)
         d = settled = np.asarray(start, dtype=np.float64)
+        each = singles
         for _, t in strategy:
-            d, settled = rough[t].after(d, budget), rough[t].limit(settled)
+            d, settled, each = rough[t].after(d, budget), rough[t].limit(settled), rough[t].after(each, budget)
+        per = np.array([_share(row, faces) for row in each])
+        # (The lowest face of those at the least but for roundoff: not one at 1 - 3e-16.)
+        worst = int(np.flatnonzero(per <= per.min() + WORST_ROUNDOFF)[0]) if len(per) else None
         return CycleStrategy(actions=tuple(k for k, _ in strategy), tilts=tuple(t for _, t in strategy),
-                              yield_=_share(d, faces), settled=_share(settled, faces))
-    out = []
-    for j, (p, faces) in enumerate(wanted):
-        faces = tuple(faces)
+                              yield_=_share(d, faces), settled=_share(settled, faces),
+                              worst_face=None if worst is None else int(starts[worst]),
+                              worst_yield=None if worst is None else float(per.min()))
+
+    def front_of(levels: list, j: int, faces: tuple, planner, value) -> list:
+        """The front of target j in a search's ``levels``, the planner's strategy in place
+        of the first entry at least as long that it matches (``value``: the yield ranked)."""
         front: list = []
         for best, first in levels:  # (the best with at most 0, 1, ... steps)
             if first[j] is not None and (not front or best[j] >= front[-1][0] + FRONT_GAIN):
                 front.append((best[j], tuple(steps[i] for i in first[j])))
         entries = [made(strategy, faces) for _, strategy in front[1:]]  # (front[0]: as dropped)
+        if planner is not None:
+            at = next((i for i, e in enumerate(entries) if len(e.actions) >= len(planner.actions)), None)
+            if at is not None and value(planner) >= value(entries[at]) - TOL:
+                entries[at] = planner
+        return entries
+    out = []
+    for j, (p, faces) in enumerate(wanted):
+        faces = tuple(faces)
         own, planner = mine.get(p), None
         if own is not None and own.feasible:
             planner = made(tuple((k, wobbling.chosen[k]) for k in own.actions), faces)
-            # The planner's strategy in place of the first entry at least as long that it matches.
-            at = next((i for i, e in enumerate(entries) if len(e.actions) >= len(planner.actions)), None)
-            if at is not None and planner.yield_ >= entries[at].yield_ - TOL:
-                entries[at] = planner
+        entries = front_of(levels, j, faces, planner, lambda e: e.yield_)
+        worst = front_of(worst_levels, j, faces, planner, lambda e: e.worst_yield)
         if entries or p in mine or p is None:  # (a pose that does best as dropped is left out)
             out.append(CycleYield(pose=p, faces=faces, front=tuple(entries), planner=planner, forced=p in mine,
-                                   proven=proven))
-    note = "" if proven else f"stopped after {MAX_SEQUENCES} sequences: the best found, not proven best"
+                                   proven=proven, worst_front=tuple(worst), worst_proven=worst_proven))
+    note = "" if proven else STOPPED
     has_target = target is not None and bool(target.faces)
     return CycleYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(performable), moves=len(steps),
-                        wobbles=budget, feeder=feeder, note=note, target=out[-1] if has_target else None)
+                        wobbles=budget, feeder=feeder, note=note, target=out[-1] if has_target else None,
+                        starts=tuple(starts.tolist()), worst_note=worst_note)
+
+
+#: Why an answer is not proven best (``_search`` stopped at its limits).
+STOPPED = (f"stopped at the search's limit ({MAX_SEQUENCES:,} sequences or {MAX_NUMBERS:,} numbers): "
+           "the best found, not proven best")
 
 
 def _performable(spectrum, feeder) -> list:
@@ -300,35 +362,45 @@ def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray
     return d
 
 
-def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES) -> tuple:
+def _search(moves: list, starts: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES) -> tuple:
     """(per target, the equally best sequences of move indices (at most ``keep``, in the order
     fewest steps, then lowest indices); whether the search finished; per number of steps d
     searched, (per target the best yield with at most d steps, its first sequence)) over
     sequences of at most ``max_steps`` of ``moves`` ([(forward, backward)]: a step's map of distributions
-    (m, n) and of values (n, targets)), from ``start``; ``repeat``: whether a move may
-    follow itself (not a settled step, whose limit is idempotent); ``keep``: the ties kept
-    per target (1 where nothing but the yield tells them apart: sequences of one length
-    that leave the same distribution are then one, the first kept)."""
-    n = len(start)
+    (m, n) and of values (n, targets)), from ``starts`` (S, n): a sequence's yield is the
+    least over its S starts (S = 1: the start distribution's yield; the rows of the start
+    faces: the worst start face's).  ``repeat``: whether a move may follow itself (not a
+    settled step, whose limit is idempotent); ``keep``: the ties kept per target (1 where
+    nothing but the yield tells them apart: sequences of one length that leave the same
+    distributions are then one, the first kept).  At most ``MAX_SEQUENCES`` sequences are
+    made, and ``MAX_NUMBERS`` numbers in their distributions (S n a sequence)."""
+    starts = np.atleast_2d(np.asarray(starts, dtype=np.float64))
+    n_starts, n = starts.shape
     goal = np.zeros((n, len(targets)))
     for j, faces in enumerate(targets):
         goal[list(faces), j] = 1.0
     # bounds[r]: (n, targets) the best yield from each face with r steps left, the next
-    # move chosen knowing the face: no fixed sequence beats it.
+    # move chosen knowing the face: no fixed sequence beats it (from any start: nor the
+    # least over the starts the least of their bounds).
     bounds = [goal]
     for _ in range(max_steps):
         best = bounds[-1].copy()
         for _, backward in moves:
             np.maximum(best, backward(bounds[-1]), out=best)
         bounds.append(best)
+
+    def least(dists: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """(m, targets): per sequence the least over its starts of their expected values."""
+        m = len(dists)
+        return (dists.reshape(m * n_starts, n) @ values).reshape(m, n_starts, -1).min(axis=1)
     best = np.full(len(targets), -1.0)
     ties: list = [[] for _ in targets]
-    seqs, dists = [()], np.asarray(start, dtype=np.float64)[None, :]
+    seqs, dists = [()], starts[None, :, :]
     looked, levels = 0, []
     for depth in range(max_steps + 1):
         if not seqs:
             break
-        _record(seqs, dists @ goal, best, ties, keep)
+        _record(seqs, least(dists, goal), best, ties, keep)
         # (Exact for at most ``depth`` steps: a sequence cut before could not beat the best
         # of fewer steps with any continuation.)
         levels.append((best.copy(), [t[0] if t else None for t in ties]))
@@ -337,24 +409,24 @@ def _search(moves: list, start: np.ndarray, targets: list, max_steps: int, repea
         left = max_steps - depth
         # (The best has grown since these were kept: those none of whose continuations can
         # do better go now.)
-        hope = _open(dists @ bounds[left], best, ties, keep)
+        hope = _open(least(dists, bounds[left]), best, ties, keep)
         seqs, dists = [s for s, k in zip(seqs, hope) if k], dists[hope]
         children = []
         for i, (forward, _) in enumerate(moves):
             rows = [r for r, s in enumerate(seqs) if repeat or not s or s[-1] != i]
             looked += len(rows)
-            if looked > MAX_SEQUENCES:
+            if looked > MAX_SEQUENCES or looked * n_starts * n > MAX_NUMBERS:
                 return ties, False, levels
             if not rows:
                 continue
-            after = forward(dists[rows])
-            hopeful = _open(after @ bounds[left - 1], best, ties, keep)
+            after = forward(dists[rows].reshape(len(rows) * n_starts, n)).reshape(len(rows), n_starts, n)
+            hopeful = _open(least(after, bounds[left - 1]), best, ties, keep)
             children += [(seqs[r] + (i,), after[j]) for j, r in enumerate(rows) if hopeful[j]]
         children.sort(key=lambda c: c[0])  # (fewest steps, then lowest indices: the ties' order)
         seqs = [c[0] for c in children]
-        dists = np.array([c[1] for c in children]).reshape(len(children), n)
-        if keep == 1 and len(seqs) > 1:  # (the same distribution has the same continuations)
-            _, first = np.unique(np.round(dists, 12), axis=0, return_index=True)
+        dists = np.array([c[1] for c in children]).reshape(len(children), n_starts, n)
+        if keep == 1 and len(seqs) > 1:  # (the same distributions have the same continuations)
+            _, first = np.unique(np.round(dists.reshape(len(seqs), -1), 12), axis=0, return_index=True)
             first.sort()
             seqs, dists = [seqs[i] for i in first], dists[first]
     return ties, True, levels

@@ -105,10 +105,47 @@ def test_search_closed_form_two_stage_funnel():
     assert settled[3][0][0] == pytest.approx(two, rel=1e-12)
 
 
+def test_worst_start_search_closed_form():
+    # Faces 0, 1 the starts, 2 the target, 3 lost.  Move X takes 0 to 2 (x a wobble) but
+    # sends 1 to 3; move Y takes 1 to 2 (y a wobble) and leaves 0 alone.  With W wobbles a
+    # step, x1 = 1 - (1 - x)^W and so on: from the worst start, one step gives nothing, Y X
+    # gives min(x1, y1), and three steps max(min(x1, y2), min(x2, y1)) (Y Y X or Y X X).
+    # From the two starts half and half the best single step is Y already.
+    x, y, w = 0.05, 0.2, 10
+    eye = np.eye(4)
+    px, py = eye.copy(), eye.copy()
+    px[0], px[1] = [1 - x, 0, x, 0], [0, 0, 0, 1]
+    py[1] = [0, 1 - y, y, 0]
+    moves = _moves([Chain(m, np.ones(4, dtype=bool)) for m in (px, py)], w)
+    x1, x2, y1, y2 = (1 - (1 - x) ** w, 1 - (1 - x) ** (2 * w), 1 - (1 - y) ** w, 1 - (1 - y) ** (2 * w))
+    _, proven, levels = yields._search(moves, eye[[0, 1]], [(2,)], 3, repeat=True, keep=1)
+    assert proven
+    assert [best[0] for best, _ in levels] == pytest.approx([0.0, 0.0, min(x1, y1), max(min(x1, y2), min(x2, y1))],
+                                                         rel=1e-12, abs=1e-15)
+    assert [first[0] for _, first in levels][2:] == [(1, 0), (1, 0, 0)]
+    _, _, mixed = yields._search(moves, np.array([0.5, 0.5, 0, 0]), [(2,)], 1, repeat=True, keep=1)
+    assert mixed[1][0][0] == pytest.approx(y1 / 2, rel=1e-12) and mixed[1][1][0] == (1,)
+
+
+def test_memory_limits_stop_the_worst_start_search(monkeypatch):
+    plan = analyze_part(MESHES / "angle_block.STL", feeder=Feeder(max_wobbles=3, wobbles_per_step=40))
+    n, starts = len(plan.probabilities.start), int((plan.probabilities.start > 0).sum())
+    assert starts > 1
+    # Room for the start distribution's sequences (n numbers each), not for the per-face ones.
+    monkeypatch.setattr(yields, "MAX_NUMBERS", 60 * n)
+    c = yields.cycle_yields(plan, any_model=True)
+    assert c.worst_note == yields.STOPPED and not any(p.worst_proven for p in c.poses)
+    monkeypatch.setattr(yields, "WORST_START_NUMBERS", starts * n - 1)
+    c = yields.cycle_yields(plan, any_model=True)
+    assert c.worst_note.startswith("not searched") and all(p.worst_front == () for p in c.poses)
+    assert all(e.worst_face is None for p in c.poses for e in p.front)
+
+
 # ------------------------------------------------------------------ the search on plans
-def _truth(plan, cycle):
+def _truth(plan, cycle, worst=False):
     """Per pose (and the target) the best yield with at most d steps for every d, over every
-    sequence of (action, tilt) moves the search may take, from explicit matrix powers."""
+    sequence of (action, tilt) moves the search may take, from explicit matrix powers: from
+    the start distribution, or (``worst``) the least over the start faces alone."""
     w = plan_wobbles(plan)
     b, feeder, spectrum = cycle.wobbles, plan.feeder, plan.spectrum
     acc = math.radians(feeder.tilt_accuracy_deg)
@@ -117,44 +154,68 @@ def _truth(plan, cycle):
         cands = tilt_candidates(float(spectrum.tilt_lo[k]), float(spectrum.tilt_hi[k]), feeder.max_tilt, acc)
         moves += [t for t in (set(cands) | {w.chosen[k]} if len(cands) > 1 else {w.chosen[k]})]
     assert len(moves) == cycle.moves
-    chains = w.candidate_chains(set(moves))
+    powers = _powers(plan, set(moves), b)
+    start = plan.probabilities.start
+    starts = np.flatnonzero(start > 0)
+    assert cycle.starts == tuple(starts.tolist())
+    # level[d]: (sequences of d moves, starts, faces)
+    level = [(np.eye(len(start))[starts] if worst else start[None, :])[None, :, :]]
+    for _ in range(plan.feeder.max_wobbles):
+        level.append(np.concatenate([level[-1] @ powers[t] for t in moves]))
+    faces = [tuple(f) for f in plan.poses.members]
+    return {p: list(itertools.accumulate((max(d[:, :, list(f)].sum(axis=2).min(axis=1)) for d in level), max))
+            for p, f in enumerate(faces)}
+
+
+def _powers(plan, tilts, b):
+    """{tilt: the kernel searched at it to the power b} over every face (n x n)."""
+    chains = plan_wobbles(plan).candidate_chains(set(tilts))
     powers = {}
-    for t in set(moves):
+    for t in set(tilts):
         full = np.zeros((len(plan.probabilities.start),) * 2)
         sub = chains[t].sub if isinstance(chains[t].sub, np.ndarray) else chains[t].sub.toarray()
         full[np.ix_(chains[t].idx, chains[t].idx)] = sub
         powers[t] = np.linalg.matrix_power(full, b)
-    level = [plan.probabilities.start[None, :]]
-    for _ in range(plan.feeder.max_wobbles):
-        level.append(np.concatenate([level[-1] @ powers[t] for t in moves]))
-    faces = [tuple(f) for f in plan.poses.members]
-    best = {p: list(itertools.accumulate((max(d[:, list(f)].sum(axis=1)) for d in level), max))
-            for p, f in enumerate(faces)}
-    return best
+    return powers
 
 
 def _check_front(plan, cycle, tol):
-    truth = _truth(plan, cycle)
-    start = plan.probabilities.start
-    listed = {c.pose for c in cycle.poses}
-    for pose, best in truth.items():  # a pose left out does no better than as dropped
-        assert pose in listed or best[-1] < best[0] + yields.FRONT_GAIN, pose
+    for worst in (False, True):
+        truth = _truth(plan, cycle, worst)
+        start = plan.probabilities.start
+        starts = list(cycle.starts)
+        listed = {c.pose for c in cycle.poses}
+        if not worst:
+            for pose, best in truth.items():  # a pose left out does no better than as dropped
+                assert pose in listed or best[-1] < best[0] + yields.FRONT_GAIN, pose
+        value = (lambda e: e.worst_yield) if worst else (lambda e: e.yield_)
+        for c in cycle.poses:
+            best = truth[c.pose]
+            assert c.worst_proven if worst else c.proven
+            front = c.worst_front if worst else c.front
+            previous = float(min(f in c.faces for f in starts)) if worst else float(start[list(c.faces)].sum())
+            for e in front:
+                n = len(e.actions)
+                assert value(e) >= previous + yields.FRONT_GAIN - tol  # (a longer strategy must gain)
+                # (Yields within TOL are equal: the fewest steps, then the lowest moves, decide.)
+                assert value(e) >= best[n] - yields.TOL - tol, (c.pose, n, worst)
+                if e is not c.planner:  # (the planner's own may stand for an entry it matches)
+                    assert value(e) <= best[n] + tol, (c.pose, n, worst)
+                # The fewest steps for the gain: one step fewer did not gain enough.
+                assert best[n - 1] < previous + yields.FRONT_GAIN + 2 * yields.TOL + tol, (c.pose, n, worst)
+                previous = value(e)
+            # The last entry is the best within the feeder's steps, to the front's gain.
+            assert best[-1] < previous + yields.FRONT_GAIN + tol
+    # Every strategy's worst start face and its yield, from the explicit powers.
+    powers = _powers(plan, {t for c in cycle.poses for e in c.front + c.worst_front for t in e.tilts}, cycle.wobbles)
     for c in cycle.poses:
-        best = truth[c.pose]
-        assert c.proven
-        previous = float(start[list(c.faces)].sum())
-        for e in c.front:
-            n = len(e.actions)
-            assert e.yield_ >= previous + yields.FRONT_GAIN - tol  # (a longer strategy must gain)
-            # (Yields within TOL are equal: the fewest steps, then the lowest moves, decide.)
-            assert e.yield_ >= best[n] - yields.TOL - tol, (c.pose, n)
-            if e is not c.planner:  # (the planner's own may stand for an entry it matches)
-                assert e.yield_ <= best[n] + tol, (c.pose, n)
-            # The fewest steps for the gain: one step fewer did not gain enough.
-            assert best[n - 1] < previous + yields.FRONT_GAIN + 2 * yields.TOL + tol, (c.pose, n)
-            previous = e.yield_
-        # The last entry is the best within the feeder's steps, to the front's gain.
-        assert best[-1] < previous + yields.FRONT_GAIN + tol
+        for e in c.front + c.worst_front:
+            d = np.eye(len(plan.probabilities.start))[list(cycle.starts)]
+            for t in e.tilts:
+                d = d @ powers[t]
+            per = d[:, list(c.faces)].sum(axis=1)
+            assert e.worst_yield == pytest.approx(per.min(), abs=1e-12)
+            assert e.worst_face == cycle.starts[int(np.flatnonzero(per <= per.min() + yields.WORST_ROUNDOFF)[0])]
 
 
 @pytest.mark.parametrize("path,wobbles,steps", [(MESHES / "angle_block.STL", 40, 3),
@@ -168,6 +229,7 @@ def test_front_is_what_enumerating_every_sequence_finds(path, wobbles, steps):
     _check_front(plan, cycle, tol=1e-12)
     # Some pose gains from a strategy in the cycle (else the comparison proves nothing).
     assert any(c.front for c in cycle.poses)
+    assert any(c.worst_front for c in cycle.poses)
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -266,6 +328,14 @@ def test_document_fields(dynamic_doc):
             assert e["wobbles"] == 6 * e["length"]
             assert e["cycle_s"] == pytest.approx(e["wobbles"] * doc["feeder"]["wobble_s"])
         assert (p["planner"] is None) == (c.planner is None)
+        assert p["worst_start_proven"] == c.worst_proven
+        assert [e["strategy"] for e in p["worst_start_front"]] == [list(e.actions) for e in c.worst_front]
+        for e, ce in zip(p["front"] + p["worst_start_front"], c.front + c.worst_front):
+            assert e["worst_start"]["face"] == ce.worst_face in fc["start_faces"]
+            assert e["worst_start"]["yield"] == pytest.approx(ce.worst_yield, abs=1e-9)
+            assert e["worst_start"]["yield"] <= e["yield"] + 1e-9  # (the worst start is no better than the mix)
+    assert fc["start_faces"] == list(cycle.starts) and fc["worst_start_note"] == cycle.worst_note == ""
+    assert any(p["worst_start_front"] for p in fc["poses"])
     # Deterministic: the same plan gives the same bytes.
     again = plan_to_dict(analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"),
                                       feeder=Feeder(wobbles_per_step=6)), "angle_block")
@@ -296,6 +366,19 @@ def test_text_lines(dynamic_doc):
             digits = 6 if 0.999 <= own["yield"] < 1 else 4
             assert f"the planner's strategy {100 * own['yield']:.{digits}g} % within the cycle" in said[0]
     assert any(p["planner"] is not None for p in fc["poses"])
+    # Each pose's line says what its best strategy leaves from the worst start face, and the
+    # best from every start face where another strategy does better.
+    for p in fc["poses"]:
+        said = [x for x in lines if x.strip().startswith(f"pose {p['pose']} ")]
+        if not said or not p["front"]:
+            continue
+        last, worst = p["front"][-1], p["worst_start_front"]
+        w = last["worst_start"]
+        digits = 6 if 0.999 <= w["yield"] < 1 else 4
+        assert (", the same from every start face" in said[0] if w["yield"] >= last["yield"] - 1e-9
+                else f", {100 * w['yield']:.{digits}g} % from face {w['face']} alone" in said[0]), said[0]
+        other = worst and (worst[-1]["strategy"], worst[-1]["tilts_deg"]) != (last["strategy"], last["tilts_deg"])
+        assert ("from every start face at least" in said[0]) == bool(other), said[0]
     # The block is in the plan's text answer.
     from analyzer.text import answer
     assert lines[0] in answer(doc, "angle_block")
@@ -309,7 +392,9 @@ def test_summary_columns(dynamic_doc):
     assert within
     top = max(p["front"][-1]["yield"] for p in within)
     assert row["cycle_yield"] == top
-    assert next(p for p in within if p["front"][-1]["yield"] == top)["pose"] == row["cycle_yield_pose"]
+    pose = next(p for p in within if p["front"][-1]["yield"] == top)
+    assert pose["pose"] == row["cycle_yield_pose"]
+    assert row["cycle_worst_start_yield"] == pose["worst_start_front"][-1]["worst_start"]["yield"]
     physical = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
     assert physical["best_yields"]["fixed_cycle"] is None
     assert cycle_yield_lines(physical) == []

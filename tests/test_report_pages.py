@@ -204,16 +204,22 @@ def test_the_best_yields_within_the_fixed_cycle_on_the_page():
     tree = page(doc)
     table = tree.find(".//*[@id='poses']")
     heads = [" ".join("".join(th.itertext()).split()) for th in table.iter(f"{NS}th")]
-    assert heads[-1] == "within 6 wobbles a step"
-    fronts = {p["pose"]: p["front"] for p in doc["best_yields"]["fixed_cycle"]["poses"]}
+    assert heads[-2:] == ["within 6 wobbles a step", "… from the worst start face"]
+    cycle = doc["best_yields"]["fixed_cycle"]
+    fronts = {p["pose"]: p["front"] for p in cycle["poses"]}
+    # From the worst start face: the worst-start front's last entry, lying as dropped where
+    # it is empty (certain only if every start face is the pose's), a dash if not listed.
+    worst = {p["pose"]: p["worst_start_front"][-1]["worst_start"]["yield"] if p["worst_start_front"]
+             else float(set(cycle["start_faces"]) <= set(p["faces"])) for p in cycle["poses"]}
     drops = {p["id"]: p["drop_probability"] for p in doc["poses"]}
     rows = [[" ".join("".join(td.itertext()).split()) for td in tr.iter(f"{NS}td")] for tr in table.iter(f"{NS}tr")][1:]
     assert len(rows) == len(drops)
     for cells in rows:
         pose = int(cells[0].split()[0])
         want = fronts[pose][-1]["yield"] if fronts.get(pose) else drops[pose]
-        assert cells[-1] == pct(want), pose
-    assert any(fronts.values())
+        assert cells[-2] == pct(want), pose
+        assert cells[-1] == (pct(worst[pose]) if pose in worst else "—"), pose
+    assert any(fronts.values()) and any(p["worst_start_front"] for p in cycle["poses"])
     block = text_of(tree, "cycle-yields")
     assert block.startswith("Best yields within 6 wobbles a step")
     best = max((p for p in fronts.values() if p), key=lambda f: f[-1]["yield"])[-1]

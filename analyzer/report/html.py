@@ -176,13 +176,27 @@ def _poses(view: PartView) -> list:
     cycle = (best or {}).get("fixed_cycle")
     within = {b["pose"]: b["front"][-1]["yield"] for b in cycle["poses"] if b["front"]} \
         if cycle is not None and (cycle["poses"] or not cycle["note"]) else None
+    worst = _worst_starts(cycle) if within is not None else None
     return [{"id": p["id"], "faces": faces_text(p["faces"], 8), "area": p["area"], "forced": p["id"] in forced,
              "drop": p.get("drop_probability"),
              "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends,
              "best": None if listed is None else listed[p["id"]]["settled_yield"] if p["id"] in listed
              else p.get("drop_probability"),
-             "cycle": None if within is None else within.get(p["id"], p.get("drop_probability"))}
+             "cycle": None if within is None else within.get(p["id"], p.get("drop_probability")),
+             "worst": None if worst is None else worst.get(p["id"])}
             for p in view.doc.get("poses", [])]
+
+
+def _worst_starts(cycle: dict) -> dict | None:
+    """{pose: the best yield within the cycle from the worst start face} for the poses the
+    fixed cycle's search lists (its worst-start front's last entry; with none, lying as
+    dropped: certain only if every start face is the pose's), None where that search was not
+    made (older documents, or too many start faces)."""
+    if "start_faces" not in cycle or cycle["worst_start_note"].startswith("not searched"):
+        return None
+    starts = set(cycle["start_faces"])
+    return {b["pose"]: b["worst_start_front"][-1]["worst_start"]["yield"] if b["worst_start_front"]
+            else float(starts <= set(b["faces"])) for b in cycle["poses"]}
 
 
 def dist_text(dist, limit: int = DIST_FACES) -> str:
