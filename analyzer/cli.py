@@ -185,6 +185,9 @@ def cmd_simulate(args) -> int:
     run = load_simulator()
     from .simulate.text import replay_text, scan_text
 
+    if args.worst_start and args.fixed_cycle is None:
+        raise AnalyzerError("--worst-start chooses among the strategies within the fixed cycle: it needs "
+                            "--pose P --fixed-cycle")
     target = Target.parse(args.target, args.target_tol) if args.target else None
     mesh = load_mesh(args.part)
     plan = analyze_part(mesh, com=args.com, params=params_from_args(args), target=target,
@@ -194,7 +197,8 @@ def cmd_simulate(args) -> int:
         if args.scan:
             raise AnalyzerError("--scan scans the recommended strategy's windows; it does not go with --pose")
         schedule, repetitions = (run.best_yield_schedule(plan, args.pose) if args.fixed_cycle is None
-                                 else run.cycle_yield_schedule(plan, args.pose, args.fixed_cycle or None))
+                                 else run.cycle_yield_schedule(plan, args.pose, args.fixed_cycle or None,
+                                                               args.worst_start))
     elif args.fixed_cycle is not None:
         raise AnalyzerError("--fixed-cycle replays a pose's strategy within the fixed cycle: it needs --pose P")
     if args.fixed_cycle is not None:  # (the cycle is the count: it is what the yields are within)
@@ -440,6 +444,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --pose P: replay instead P's best strategy within the feeder's fixed cycle "
                         "(best_yields.fixed_cycle; at most STEPS steps, default its best), each step wobbled "
                         "--wobbles-per-step times")
+    m.add_argument("--worst-start", action="store_true",
+                   help="with --pose P --fixed-cycle: the best strategy for the worst face a part may start on "
+                        "(best_yields.fixed_cycle's worst_start_front) instead of for the start distribution")
     m.add_argument("--scan", type=_count("--scan"), metavar="N",
                    help="also replay each step at N tilts across its window (N replays per step): "
                         "where in the window the plan holds on the simulated table")

@@ -32,4 +32,32 @@ def test_a_small_replay_prints_the_fronts_row(capsys):
     cells = [c.strip() for c in rows[0].strip("|").split("|")]
     assert cells[2] == "front" and cells[3].startswith(str(list(one[0].actions)))
     assert cells[4] == "2" and cells[5] == f"{100 * one[0].yield_:.2f} %"
-    assert re.fullmatch(r"[01]/1 \(\d\.\d\)", cells[7])
+    assert cells[6] == f"{100 * one[0].worst_yield:.2f} % (face {one[0].worst_face})"
+    assert re.fullmatch(r"[01]/1 \(\d\.\d\)", cells[8])
+
+
+def test_replays_from_one_face_include_the_worst_start_front(capsys):
+    spec = importlib.util.spec_from_file_location("cycle_yields_mujoco", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    from analyzer import PlanParams, analyze_part, cycle_yields
+    from analyzer.feeder import Feeder
+    from analyzer.meshio import load_mesh
+
+    args = ["--only", "angle_block", "--worst-start", "--from-face", "0", "--repeats", "1", "--max-steps", "1",
+            "--wobbles-per-step", "2"]
+    assert module.main(args) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| angle_block ")]
+    plan = analyze_part(load_mesh(module.ROOT / "tests" / "meshes" / "angle_block.STL"),
+                        params=PlanParams(model="dynamic"), feeder=Feeder(wobbles_per_step=2))
+    _, chosen = module.strategies(cycle_yields(plan), 4, 1, worst_start=True)
+    assert "worst-start front" in [label for label, _ in chosen]  # (else this checks nothing new)
+    assert [c.strip() for r in rows for c in r.strip("|").split("|")][2::10] == [label for label, _ in chosen]
+    for row, (_, s) in zip(rows, chosen):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        # One start on face 0: the model expects its yield from face 0, and says so.
+        m = re.fullmatch(r"([01])/1 \((\d\.\d)\)", cells[8])
+        assert m, cells[8]
+        if s.worst_face == 0:
+            assert float(m.group(2)) == pytest.approx(s.worst_yield, abs=0.05)

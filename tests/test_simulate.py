@@ -415,7 +415,15 @@ def test_cli_simulate_replays_a_poses_best_strategy_within_the_fixed_cycle(capsy
         assert doc["strategy"] == list(e.actions) and doc["outcome"] == list(entry.faces)
         assert doc["tilts_deg"] == pytest.approx([math.degrees(t) for t in e.tilts], abs=1e-9)
         assert doc["step_wobbles"] == [2] * len(e.actions)
-    for args, said in ((["--fixed-cycle"], "it needs --pose P"),
+    # --worst-start: the front for the worst start face instead.
+    worst = entry.worst_front[-1]
+    assert main([*base, "--pose", str(entry.pose), "--fixed-cycle", "--worst-start"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["strategy"] == list(worst.actions)
+    assert doc["tilts_deg"] == pytest.approx([math.degrees(t) for t in worst.tilts], abs=1e-9)
+    assert (worst.actions, worst.tilts) != (entry.front[-1].actions, entry.front[-1].tilts)  # (else proves nothing)
+    for args, said in ((["--worst-start"], "it needs --pose P --fixed-cycle"),
+                       (["--fixed-cycle"], "it needs --pose P"),
                        (["--pose", str(entry.pose), "--fixed-cycle", "--wobbles", "3"], "not --wobbles"),
                        (["--pose", "99", "--fixed-cycle"], "pose 99 does not exist"),
                        (["--pose", str(entry.pose), "--fixed-cycle", "--model", "physical"], "is quasi-static")):

@@ -5,12 +5,17 @@ A line with a fixed cycle wobbles every step the same number of times (the feede
 each part this replays, from random drops (or every resting face), the strategies of the pose's front within the
 cycle (the best with 1, 2, ... steps, each step at the tilt the search chose) and, where the
 planner forces the pose, the planner's own strategy at the plan's tilts within the same
-cycle.  Each row gives how many replays ended in the pose beside what the dynamic model's
-wobble kernels expect for the same starts and counts (``ReplayResult.model_success_rate``)
-and the model's yield within the cycle.  The simulator knows nothing of the model.
+cycle.  With ``--worst-start`` it also replays the pose's front for the worst start face
+(the strategies that leave the pose least often from no face a part may start on), and
+with ``--from-face F --repeats R`` every strategy starts R times on face F (a random yaw and
+wobbles each time) instead.  Each row gives how many replays ended in the pose beside what
+the dynamic model's wobble kernels expect for the same starts and counts
+(``ReplayResult.model_success_rate``; ``probability.replay_odds``), the model's yield within
+the cycle and its yield from the worst start face.  The simulator knows nothing of the model.
 
     python validation/cycle_yields_mujoco.py                         # the table in validation/README.md
     python validation/cycle_yields_mujoco.py --only C --drops 0 --max-steps 2    # from every resting face
+    python validation/cycle_yields_mujoco.py --only angle --worst-start --from-face 0 --repeats 10
 
 Angles in degrees at every interface.
 """
@@ -27,10 +32,12 @@ import numpy as np
 from analyzer import PlanParams, analyze_part
 from analyzer.feeder import Feeder
 from analyzer.meshio import load_mesh
+from analyzer.probability import replay_odds
 from analyzer.shapes import convex_mesh, random_polytope
 from analyzer.simulate.body import rigid_part
 from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable
-from analyzer.simulate.replay import replay
+from analyzer.simulate.orientation import face_tolerances
+from analyzer.simulate.replay import replay, replay_start
 from analyzer.simulate.run import plan_settings
 from analyzer.simulate.schedule import Schedule
 from analyzer.yields import cycle_yields
@@ -44,14 +51,29 @@ PARTS = [("C", lambda: convex_mesh(random_polytope(np.random.default_rng(38), 16
          ("angle_block", lambda: load_mesh(ROOT / "tests" / "meshes" / "angle_block.STL"), 4)]
 
 
-def strategies(cycle, pose: int, max_steps: int | None) -> tuple:
+def strategies(cycle, pose: int, max_steps: int | None, worst_start: bool = False) -> tuple:
     """(the pose's CycleYield, [(label, CycleStrategy)]): the planner's strategy within the
-    cycle (if it forces the pose), then the front's."""
+    cycle (if it forces the pose), then the front's, then (``worst_start``) the worst start
+    face's front's."""
     entry = next(c for c in cycle.poses if c.pose == pose)
     out = [("planner", entry.planner)] if entry.planner is not None else []
-    # (The planner's strategy where it stands in the front is replayed once.)
-    return entry, out + [("front", e) for e in entry.front
-                         if e is not entry.planner and (max_steps is None or len(e.actions) <= max_steps)]
+    fronts = [("front", entry.front)] + ([("worst-start front", entry.worst_front)] if worst_start else [])
+    for label, front in fronts:
+        # (A strategy met before, the planner's or the other front's, is replayed once.)
+        out += [(label, e) for e in front if (max_steps is None or len(e.actions) <= max_steps)
+                and not any((e.actions, e.tilts) == (o.actions, o.tilts) for _, o in out)]
+    return entry, out
+
+
+def from_face(table, sched, settings, face: int, repeats: int, counts, seed: int) -> tuple:
+    """(ended in the pose, the model's expectation) of ``repeats`` replays starting on
+    ``face`` (a random yaw and wobble directions each, seeds (seed, face, i))."""
+    faces = sched.plan.faces
+    tolerances = face_tolerances(faces.normals, faces.edges, settings.face_tol)
+    ended = sum(replay_start(table, sched, faces.normals, tolerances, np.random.default_rng([seed, face, i]),
+                             counts, settings, face).success for i in range(repeats))
+    expected = repeats * replay_odds(sched.plan, tuple(s.tilt for s in sched.steps), sched.outcome, counts, [face])
+    return ended, expected
 
 
 def main(argv=None) -> int:
@@ -62,20 +84,24 @@ def main(argv=None) -> int:
     ap.add_argument("--max-steps", type=int, help="only the front's strategies of at most this many steps")
     ap.add_argument("--wobbles-per-step", type=int, default=Feeder().wobbles_per_step,
                     help="the cycle's wobbles a step (default the feeder's, %(default)s)")
+    ap.add_argument("--worst-start", action="store_true", help="also the worst start face's front")
+    ap.add_argument("--from-face", type=int, metavar="F", help="start every replay on face F (with --repeats)")
+    ap.add_argument("--repeats", type=int, default=10, help="replays from --from-face per strategy (default 10)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
-    starts = f"{args.drops} random drops" if args.drops else "every resting face"
+    starts = (f"{args.repeats} starts on face {args.from_face}" if args.from_face is not None
+              else f"{args.drops} random drops" if args.drops else "every resting face")
     print(f"MuJoCo, model dynamic, seed {args.seed}, {starts} per strategy\n")
     print("| part | pose (faces) | strategy | actions (tilts) | wobbles a step | model's yield within the cycle | "
-          "settled | ended in the pose (the model expects) | s |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "from the worst start face | settled | ended in the pose (the model expects) | s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, make, pose in PARTS:
         if args.only and args.only not in name:
             continue
         mesh = make()
         plan = analyze_part(mesh, params=PlanParams(model="dynamic"), feeder=Feeder(wobbles_per_step=args.wobbles_per_step))
         cycle = cycle_yields(plan)
-        entry, chosen = strategies(cycle, pose, args.max_steps)
+        entry, chosen = strategies(cycle, pose, args.max_steps, args.worst_start)
         settings = plan_settings(plan, SETTINGS)
         table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
         for label, s in chosen:
@@ -84,12 +110,17 @@ def main(argv=None) -> int:
             for i, tilt in enumerate(s.tilts):
                 sched = sched.with_tilt(i, tilt)
             counts = (cycle.wobbles,) * len(s.actions)
-            r = replay(table, sched, name, settings=settings, wobbles=counts, drops=args.drops or None, seed=args.seed)
+            if args.from_face is not None:
+                ended, expected = from_face(table, sched, settings, args.from_face, args.repeats, counts, args.seed)
+                count = f"{ended}/{args.repeats} ({expected:.1f})"
+            else:
+                r = replay(table, sched, name, settings=settings, wobbles=counts, drops=args.drops or None,
+                           seed=args.seed)
+                count = f"{r.n_success}/{len(r.starts)} ({r.model_success_rate * len(r.starts):.1f})"
             tilts = ", ".join(f"{math.degrees(t):.2f}°" for t in s.tilts)
             print(f"| {name} | {pose} ({', '.join(map(str, entry.faces))}) | {label} | {list(s.actions)} ({tilts}) | "
-                  f"{cycle.wobbles} | {100 * s.yield_:.2f} % | {100 * s.settled:.2f} % | "
-                  f"{r.n_success}/{len(r.starts)} ({r.model_success_rate * len(r.starts):.1f}) | "
-                  f"{time.time() - t0:.0f} |", flush=True)
+                  f"{cycle.wobbles} | {100 * s.yield_:.2f} % | {100 * s.worst_yield:.2f} % (face {s.worst_face}) | "
+                  f"{100 * s.settled:.2f} % | {count} | {time.time() - t0:.0f} |", flush=True)
     return 0
 
 

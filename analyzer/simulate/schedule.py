@@ -133,12 +133,13 @@ def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> t
     return schedule, tuple(step.repetitions for step in entry.odds.steps)
 
 
-def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None) -> tuple:
+def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None, worst_start: bool = False) -> tuple:
     """(schedule, wobbles per step) of pose ``pose``'s best strategy within the feeder's
     fixed cycle (yields.py, ``cycle_search``): its front's entry with at most ``steps``
     steps (None: the last, the best within ``max_wobbles``), each step at its tilt and
-    wobbled ``wobbles_per_step`` times.  AnalyzerError where ``best_yield_schedule`` has no
-    strategy, and where no entry has at most ``steps`` steps."""
+    wobbled ``wobbles_per_step`` times; ``worst_start``: the front for the worst start face
+    instead.  AnalyzerError where ``best_yield_schedule`` has no strategy, and where no
+    entry has at most ``steps`` steps."""
     cycle = cycle_yields(plan)
     if cycle is None or (not cycle.poses and cycle.note):
         raise AnalyzerError("best yields within a fixed cycle: "
@@ -147,11 +148,14 @@ def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None) ->
     if not 0 <= pose < plan.poses.n:
         raise AnalyzerError(f"pose {pose} does not exist (the part has {plan.poses.n} poses)")
     entry = next((c for c in cycle.poses if c.pose == pose), None)
-    front = [] if entry is None else [e for e in entry.front if steps is None or len(e.actions) <= steps]
+    chosen = () if entry is None else entry.worst_front if worst_start else entry.front
+    front = [e for e in chosen if steps is None or len(e.actions) <= steps]
     if not front:
         raise AnalyzerError(f"pose {pose}: no strategy{'' if steps is None else f' of at most {steps} steps'} "
                             f"within {cycle.wobbles} wobbles a step brings the part there more often than it lies "
-                            "there as dropped; nothing to replay")
+                            + ("there as dropped, from the worst start face" if worst_start else "there as dropped")
+                            + "; nothing to replay"
+                            + (f" ({cycle.worst_note})" if worst_start and cycle.worst_note else ""))
     schedule = Schedule(plan, front[-1].actions, entry.faces)
     for i, tilt in enumerate(front[-1].tilts):
         schedule = schedule.with_tilt(i, tilt)
