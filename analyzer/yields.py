@@ -265,14 +265,13 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     # From each face a part may start on, alone: the worst start face's yield (what a
     # replay from every resting face measures).  Its search makes a distribution per face.
     starts = np.flatnonzero(np.asarray(start) > 0)
-    too_many = len(starts) * len(start) > WORST_START_NUMBERS
-    singles = np.zeros((0 if too_many else len(starts), len(start)))
-    singles[np.arange(len(singles)), starts[:len(singles)]] = 1.0
-    if too_many:
-        worst_proven, worst_levels = False, []
+    if len(starts) * len(start) > WORST_START_NUMBERS:  # (then no strategy says its worst start)
+        singles, worst_proven, worst_levels = np.zeros((0, len(start))), False, []
         worst_note = (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
                       f"{WORST_START_NUMBERS:,} numbers a sequence")
     else:
+        singles = np.zeros((len(starts), len(start)))
+        singles[np.arange(len(starts)), starts] = 1.0
         _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1)
         worst_note = "" if worst_proven else STOPPED
 
