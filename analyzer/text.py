@@ -120,7 +120,8 @@ def best_yield_lines(doc: dict) -> list:
         return (f"{_percent(b['settled_yield'])} with {_wobbles(len(b['strategy']))} at "
                 + ", ".join(f"{t:.2f}°" for t in b["tilts_deg"])
                 + f" ({_repetitions(b['repetitions'])}, {_percent(b['yield'])} of parts there after them), "
-                f"against {_percent(dropped)} as dropped" + ("" if b["proven"] else "; best found") + forced)
+                f"against {_percent(dropped)} as dropped" + _worst_settled(b) + ("" if b["proven"] else "; best found")
+                + forced)
     rows = []
     target = best.get("target")
     if target is not None and not (target["forced"] and target["settled_yield"] >= 1 - 1e-9):
@@ -181,6 +182,15 @@ def cycle_yield_lines(doc: dict) -> list:
             *[f"  {name}: {how(b)}" for name, b in entries]] \
         + ([f"  … and {more} more pose{'s' if more > 1 else ''} (--json: best_yields.fixed_cycle)"] if more else []) \
         + ([f"  ({budget['note']})"] if budget["note"] else [])
+
+
+def _worst_settled(b: dict) -> str:
+    """What a pose's settled best strategy leaves from the worst face a part may start on,
+    where that is less than its yield (older documents: nothing)."""
+    worst = b.get("worst_start")
+    if worst is None or worst["settled_yield"] >= b["settled_yield"] - 1e-9:
+        return ""
+    return f", {_percent(worst['settled_yield'])} from face {worst['face']} alone"
 
 
 def _worst_start(b: dict, pct) -> str:

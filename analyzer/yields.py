@@ -71,6 +71,9 @@ class BestYield:
                  planner's graph: the document's ``kernel_check``).
     proven:      no other strategy within the feeder's limits does better (the search
                  finished).
+    worst_face, worst_settled: of the faces a part may start on (``BestYields.starts``), the
+                 one the settled strategy leaves in the pose least often (the lowest id of
+                 equals), and that probability (None where too many to follow each).
     """
 
     pose: int | None
@@ -80,6 +83,8 @@ class BestYield:
     odds: StrategyOdds
     forced: bool
     proven: bool
+    worst_face: int | None = None
+    worst_settled: float | None = None
 
 
 @dataclass(frozen=True)
@@ -89,13 +94,15 @@ class BestYields:
     best as dropped: its drop probability); ``actions``: the actions searched (after the
     feeder's limits); ``note``: why no search was made or why it is not proven ('' if it
     was made and finished); ``feeder``: the limits searched within; ``target``: the
-    declared target's best yield (its ``pose`` None), or None."""
+    declared target's best yield (its ``pose`` None), or None; ``starts``: the faces a part
+    may start on (those of the start distribution), whose worst each strategy names."""
 
     poses: tuple
     actions: tuple
     feeder: Feeder
     note: str = ""
     target: BestYield | None = None
+    starts: tuple = ()
 
 
 def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, feeder, forced: dict,
@@ -121,6 +128,13 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
     moves = [(chains[k].limit, chains[k].limit_values) for k in order]
     found, proven, _ = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=False)
     memo = {(): StrategyOdds(start=start, steps=())}
+    starts, singles = _start_faces(start)
+
+    def worst(actions, faces) -> tuple:  # (each start face's settled yield, the least)
+        each = singles
+        for k in actions:
+            each = wobbling.chain_at(wobbling.chosen[k]).limit(each)
+        return _worst(each, faces, starts)
     out = []
     for (p, faces), ties in zip(wanted, found):
         faces, ties = tuple(faces), [tuple(order[i] for i in t) for t in ties]
@@ -134,12 +148,14 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
         if own is not None and own.feasible and settled(tuple(own.actions)) >= settled(actions) - TOL:
             actions = tuple(own.actions)
         if actions or p in mine or p is None:  # (a pose that does best as dropped is left out)
+            face, least = worst(actions, faces)
             out.append(BestYield(pose=p, faces=faces, actions=actions, settled=settled(actions),
-                                 odds=wobbling.odds(actions, memo), forced=p in mine, proven=proven))
+                                 odds=wobbling.odds(actions, memo), forced=p in mine, proven=proven,
+                                 worst_face=face, worst_settled=least))
     note = "" if proven else STOPPED
     has_target = target is not None and bool(target.faces)
     return BestYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(sorted(chains)), feeder=feeder,
-                      note=note, target=out[-1] if has_target else None)
+                      note=note, target=out[-1] if has_target else None, starts=tuple(starts.tolist()))
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,14 +280,12 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     _, proven, levels = _search(moves, start, targets, feeder.max_wobbles, repeat=True, keep=1)
     # From each face a part may start on, alone: the worst start face's yield (what a
     # replay from every resting face measures).  Its search makes a distribution per face.
-    starts = np.flatnonzero(np.asarray(start) > 0)
-    if len(starts) * len(start) > WORST_START_NUMBERS:  # (then no strategy says its worst start)
-        singles, worst_proven, worst_levels = np.zeros((0, len(start))), False, []
+    starts, singles = _start_faces(start)
+    if not len(singles):  # (then no strategy says its worst start)
+        worst_proven, worst_levels = False, []
         worst_note = (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
                       f"{WORST_START_NUMBERS:,} numbers a sequence")
     else:
-        singles = np.zeros((len(starts), len(start)))
-        singles[np.arange(len(starts)), starts] = 1.0
         _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1)
         worst_note = "" if worst_proven else STOPPED
 
@@ -280,13 +294,10 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
         each = singles
         for _, t in strategy:
             d, settled, each = rough[t].after(d, budget), rough[t].limit(settled), rough[t].after(each, budget)
-        per = np.array([_share(row, faces) for row in each])
-        # (The lowest face of those at the least but for roundoff: not one at 1 - 3e-16.)
-        worst = int(np.flatnonzero(per <= per.min() + WORST_ROUNDOFF)[0]) if len(per) else None
+        face, least = _worst(each, faces, starts)
         return CycleStrategy(actions=tuple(k for k, _ in strategy), tilts=tuple(t for _, t in strategy),
-                              yield_=_share(d, faces), settled=_share(settled, faces),
-                              worst_face=None if worst is None else int(starts[worst]),
-                              worst_yield=None if worst is None else float(per.min()))
+                              yield_=_share(d, faces), settled=_share(settled, faces), worst_face=face,
+                              worst_yield=least)
 
     def front_of(levels: list, j: int, faces: tuple, planner, value) -> list:
         """The front of target j in a search's ``levels``, the planner's strategy in place
@@ -351,6 +362,28 @@ def _share(distribution: np.ndarray, faces) -> float:
     """The probability ``distribution`` (n,) gives ``faces``: its sum over them, kept in
     [0, 1] (a sum over every face rounds to 1 + 2e-16)."""
     return min(1.0, max(0.0, float(distribution[list(faces)].sum())))
+
+
+def _start_faces(start: np.ndarray) -> tuple:
+    """(the faces ``start`` puts any mass on, (S, n) a one-face distribution on each): none
+    (0, n) where S n is above ``WORST_START_NUMBERS``."""
+    starts = np.flatnonzero(np.asarray(start) > 0)
+    if len(starts) * len(start) > WORST_START_NUMBERS:
+        return starts, np.zeros((0, len(start)))
+    singles = np.zeros((len(starts), len(start)))
+    singles[np.arange(len(starts)), starts] = 1.0
+    return starts, singles
+
+
+def _worst(each: np.ndarray, faces, starts: np.ndarray) -> tuple:
+    """(face, probability): of the start faces, whose distributions after a strategy are the
+    rows of ``each``, the one leaving ``faces`` least often, the lowest id of those within
+    ``WORST_ROUNDOFF`` of the least (not one at 1 - 3e-16), and its share; (None, None) for
+    no rows."""
+    if not len(each):
+        return None, None
+    per = np.array([_share(row, faces) for row in each])
+    return int(starts[np.flatnonzero(per <= per.min() + WORST_ROUNDOFF)[0]]), float(per.min())
 
 
 def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray:

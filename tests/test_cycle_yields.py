@@ -139,6 +139,8 @@ def test_memory_limits_stop_the_worst_start_search(monkeypatch):
     c = yields.cycle_yields(plan, any_model=True)
     assert c.worst_note.startswith("not searched") and all(p.worst_front == () for p in c.poses)
     assert all(e.worst_face is None for p in c.poses for e in p.front)
+    # (The settled best yields then name no worst start either.)
+    assert all(b.worst_face is None and b.worst_settled is None for b in yields.best_yields(plan, any_model=True).poses)
 
 
 # ------------------------------------------------------------------ the search on plans

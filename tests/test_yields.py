@@ -122,6 +122,13 @@ def _check_against_enumeration(plan):
         if not b.forced:
             assert len(b.actions) == fewest, b.pose
         assert b.settled == pytest.approx(float(_settled(plan, b.actions)[list(b.faces)].sum()), abs=1e-12)
+        # The worst start face: each start face alone, settled step by step.
+        per = {f: float(yields._settle(plan_wobbles(plan), b.actions, np.eye(len(plan.probabilities.start))[f])
+                        [list(b.faces)].sum()) for f in best.starts}
+        assert b.worst_settled == pytest.approx(min(per.values()), abs=1e-12)
+        assert b.worst_face == min(f for f, y in per.items() if y <= min(per.values()) + yields.WORST_ROUNDOFF)
+        assert b.worst_settled <= b.settled + 1e-12
+    assert best.starts == tuple(np.flatnonzero(plan.probabilities.start > 0).tolist())
     return best
 
 
@@ -234,8 +241,16 @@ def test_document_fields_and_text():
             assert entry["cycle_s"] == pytest.approx(entry["repetitions"] * doc["feeder"]["wobble_s"])
         assert ("low_yield" in entry["flags"]) == (entry["yield"] < doc["feeder"]["min_yield"])
         if not (entry["forced"] and entry["settled_yield"] >= 1 - 1e-9):
-            assert any(line.startswith(f"  pose {entry['pose']} (") and f"{100 * entry['settled_yield']:.4g} %" in line
-                       for line in lines)
+            line = next(x for x in lines if x.startswith(f"  pose {entry['pose']} ("))
+            assert f"{100 * entry['settled_yield']:.4g} %" in line
+            # The worst start face is said where it does worse than the mix.
+            w = entry["worst_start"]
+            assert w["face"] in by["start_faces"] and w["settled_yield"] <= entry["settled_yield"] + 1e-9
+            said = f", {100 * w['settled_yield']:.4g} % from face {w['face']} alone"
+            assert (said in line) == (w["settled_yield"] < entry["settled_yield"] - 1e-9), line
+    # (angle_block's pose 4: the best settled strategy strands the parts that start on face 0.)
+    four = next(e for e in by["poses"] if e["pose"] == 4)
+    assert four["worst_start"] == {"face": 0, "settled_yield": 0.0} and four["settled_yield"] > 0.5
     json.dumps(doc, allow_nan=False)
 
 
@@ -306,7 +321,7 @@ def test_quasi_static_plans_say_to_plan_with_the_dynamic_model():
     # document says so instead of giving them.
     doc = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
     assert doc["best_yields"] == {"actions_searched": [], "note": yields.QUASI_STATIC_NOTE, "poses": [],
-                                  "target": None, "fixed_cycle": None}
+                                  "target": None, "start_faces": [], "fixed_cycle": None}
     assert best_yield_lines(doc) == [f"Best yields: {yields.QUASI_STATIC_NOTE}"]
     dynamic = plan_to_dict(analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic")), "l")
     assert dynamic["best_yields"]["note"] == "" and dynamic["best_yields"]["poses"]
