@@ -188,24 +188,25 @@ def _worst_settled(b: dict) -> str:
     """What a pose's settled best strategy leaves from the worst face a part may start on,
     where that is less than its yield (older documents: nothing)."""
     worst = b.get("worst_start")
-    if worst is None or worst["settled_yield"] >= b["settled_yield"] - 1e-9:
+    if worst is None or _percent(worst["settled_yield"]) == _percent(b["settled_yield"]):  # (the same, as said)
         return ""
     return f", {_percent(worst['settled_yield'])} from face {worst['face']} alone"
 
 
 def _worst_start(b: dict, pct) -> str:
     """What a pose's fixed cycle leaves from the worst face a part may start on: its best
-    strategy's, and the best for that worst start where another strategy does better."""
+    strategy's where it is less than the yield (older documents: nothing), and the best for
+    that worst start where another strategy does better."""
     last = b["front"][-1] if b["front"] else None
     said = ""
-    if last is not None and last.get("worst_start") is not None:
-        worst = last["worst_start"]
-        said = (", the same from every start face" if worst["yield"] >= last["yield"] - 1e-9
-                else f", {pct(worst['yield'])} from face {worst['face']} alone")
+    worst = None if last is None else last.get("worst_start")
+    if worst is not None and pct(worst["yield"]) != pct(last["yield"]):  # (else the same, as said, from every face)
+        said = f", {pct(worst['yield'])} from face {worst['face']} alone"
     top = (b.get("worst_start_front") or [None])[-1]
     if top is not None and (last is None or (top["strategy"], top["tilts_deg"]) != (last["strategy"], last["tilts_deg"])):
         said += (f"; from every start face at least {pct(top['worst_start']['yield'])} in {top['length']} "
-                 f"step{'s' if top['length'] > 1 else ''} at " + ", ".join(f"{t:.2f}°" for t in top["tilts_deg"]))
+                 f"step{'s' if top['length'] > 1 else ''} at " + ", ".join(f"{t:.2f}°" for t in top["tilts_deg"])
+                 + f" ({top['cycle_s']:g} s)")
     return said
 
 

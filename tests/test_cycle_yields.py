@@ -377,10 +377,16 @@ def test_text_lines(dynamic_doc):
         last, worst = p["front"][-1], p["worst_start_front"]
         w = last["worst_start"]
         digits = 6 if 0.999 <= w["yield"] < 1 else 4
-        assert (", the same from every start face" in said[0] if w["yield"] >= last["yield"] - 1e-9
-                else f", {100 * w['yield']:.{digits}g} % from face {w['face']} alone" in said[0]), said[0]
+        shown = 6 if 0.999 <= last["yield"] < 1 else 4
+        assert (f", {100 * w['yield']:.{digits}g} % from face {w['face']} alone" in said[0]) == \
+            (f"{100 * w['yield']:.{digits}g}" != f"{100 * last['yield']:.{shown}g}"), said[0]
         other = worst and (worst[-1]["strategy"], worst[-1]["tilts_deg"]) != (last["strategy"], last["tilts_deg"])
         assert ("from every start face at least" in said[0]) == bool(other), said[0]
+        if other:
+            top = worst[-1]
+            digits = 6 if 0.999 <= top["worst_start"]["yield"] < 1 else 4
+            assert (f"from every start face at least {100 * top['worst_start']['yield']:.{digits}g} % in "
+                    f"{top['length']} step" in said[0]) and f"({top['cycle_s']:g} s)" in said[0], said[0]
     # The block is in the plan's text answer.
     from analyzer.text import answer
     assert lines[0] in answer(doc, "angle_block")

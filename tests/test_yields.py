@@ -247,7 +247,7 @@ def test_document_fields_and_text():
             w = entry["worst_start"]
             assert w["face"] in by["start_faces"] and w["settled_yield"] <= entry["settled_yield"] + 1e-9
             said = f", {100 * w['settled_yield']:.4g} % from face {w['face']} alone"
-            assert (said in line) == (w["settled_yield"] < entry["settled_yield"] - 1e-9), line
+            assert (said in line) == (f"{100 * w['settled_yield']:.4g}" != f"{100 * entry['settled_yield']:.4g}"), line
     # (angle_block's pose 4: the best settled strategy strands the parts that start on face 0.)
     four = next(e for e in by["poses"] if e["pose"] == 4)
     assert four["worst_start"] == {"face": 0, "settled_yield": 0.0} and four["settled_yield"] > 0.5
