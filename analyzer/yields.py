@@ -458,8 +458,15 @@ def _search(moves: list, starts: np.ndarray, targets: list, max_steps: int, repe
         seqs = [c[0] for c in children]
         dists = np.array([c[1] for c in children]).reshape(len(children), n_starts, n)
         if keep == 1 and len(seqs) > 1:  # (the same distributions have the same continuations)
-            _, first = np.unique(np.round(dists.reshape(len(seqs), -1), 12), axis=0, return_index=True)
-            first.sort()
+            # The first of each distinct row (to 1e-12; + 0.0: -0 is 0), by its bytes: np.unique
+            # along rows sorts them as records, which took 85 % of a 258-face part's search.
+            flat = np.round(dists.reshape(len(seqs), -1), 12) + 0.0
+            first, seen = [], set()
+            for i, row in enumerate(flat):
+                key = row.tobytes()
+                if key not in seen:
+                    seen.add(key)
+                    first.append(i)
             seqs, dists = [seqs[i] for i in first], dists[first]
     return ties, True, levels
 
