@@ -167,5 +167,20 @@ def cycle_ranked(fixed_cycle: dict) -> list:
     return sorted((b for b in fixed_cycle["poses"] if b["front"]), key=lambda b: (-b["front"][-1]["yield"], b["pose"]))
 
 
+def searched_worst_start(fixed_cycle: dict) -> bool:
+    """Whether a document's ``best_yields.fixed_cycle`` searched the worst start face (not an
+    older document, nor a part with too many start faces)."""
+    return "start_faces" in fixed_cycle and not fixed_cycle["worst_start_note"].startswith("not searched")
+
+
+def worst_start_best(fixed_cycle: dict, entry: dict) -> float:
+    """The best yield within the cycle from the worst start face of a pose (or target)
+    ``entry`` of a document's ``best_yields.fixed_cycle`` whose worst start was searched: its
+    ``worst_start_front``'s last entry, or with none lying as dropped (certain only if every
+    start face is the pose's): the one rule the summary and the page use."""
+    front = entry["worst_start_front"]
+    return front[-1]["worst_start"]["yield"] if front else float(set(fixed_cycle["start_faces"]) <= set(entry["faces"]))
+
+
 def _distribution(p: np.ndarray) -> list:
     return [[f, _p(p[f])] for f in np.flatnonzero(np.round(p, 9) > 0).tolist()]

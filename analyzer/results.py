@@ -18,7 +18,7 @@ import pandas as pd
 from .catalog import PartSpec, part_stem
 from .fileio import write_atomic, write_if_changed
 from .flags import failure_flags
-from .probability_fields import cycle_ranked
+from .probability_fields import cycle_ranked, searched_worst_start, worst_start_best
 from .serialize import dumps, face_records
 
 SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientable", "min_outcome_size",
@@ -100,9 +100,8 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
         if ranked:
             row.update(cycle_yield_pose=ranked[0]["pose"], cycle_yield=ranked[0]["front"][-1]["yield"])
             # (The same pose from its worst start face: the best guarantee within the cycle.)
-            worst = ranked[0].get("worst_start_front") or ()
-            if worst:
-                row.update(cycle_worst_start_yield=worst[-1]["worst_start"]["yield"])
+            if searched_worst_start(cycle):
+                row.update(cycle_worst_start_yield=worst_start_best(cycle, ranked[0]))
     return row
 
 

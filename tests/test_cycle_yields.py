@@ -25,6 +25,7 @@ from analyzer.results import part_document, summary_row
 from analyzer.serialize import plan_to_dict
 from analyzer.shapes import random_polytope
 from analyzer.spectrum import tilt_candidates
+from analyzer.probability_fields import cycle_ranked
 from analyzer.text import cycle_yield_lines
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -403,6 +404,13 @@ def test_summary_columns(dynamic_doc):
     pose = next(p for p in within if p["front"][-1]["yield"] == top)
     assert pose["pose"] == row["cycle_yield_pose"]
     assert row["cycle_worst_start_yield"] == pose["worst_start_front"][-1]["worst_start"]["yield"]
+    # With no strategy that gains from the worst start face, lying as dropped: 0 where some
+    # start face is not the pose's (plate_holes: its two big faces cannot be turned over).
+    plate = plan_to_dict(analyze_part(MESHES / "plate_holes.STL", params=PlanParams(model="dynamic")), "p")
+    row = summary_row(part_document(PartSpec(id="p", file="p.stl"), "0" * 64, {"status": "ok", "doc": plate}),
+                      cached=False, seconds=0.0)
+    top = cycle_ranked(plate["best_yields"]["fixed_cycle"])[0]
+    assert top["worst_start_front"] == [] and row["cycle_worst_start_yield"] == 0.0
     physical = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
     assert physical["best_yields"]["fixed_cycle"] is None
     assert cycle_yield_lines(physical) == []

@@ -12,6 +12,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescap
 from .. import __version__
 from ..advice import advice_lines
 from ..margins import percent
+from ..probability_fields import searched_worst_start, worst_start_best
 from ..table_speed import ramp_words
 from ..text import best_yield_lines, cycle_yield_lines, disagreement_lines, margin_lines
 from .model import PartView, RunView
@@ -167,7 +168,8 @@ def _poses(view: PartView) -> list:
     """The part's poses (poses.py: its resting faces up to its symmetry) for the page's
     first table: faces, whether a strategy can force it, whether the recommended one ends in it,
     its best yield and its best within the fixed cycle (yields.py; the drop share where lying
-    as dropped does best)."""
+    as dropped does best), and that from the worst start face (``worst_start_best``; a dash
+    for a pose the cycle's search does not list)."""
     forced = {o["pose"]: o for o in view.doc.get("orientable_poses", [])}
     ends = set((view.best or {}).get("poses") or [])
     best = view.doc.get("best_yields")
@@ -176,7 +178,8 @@ def _poses(view: PartView) -> list:
     cycle = (best or {}).get("fixed_cycle")
     within = {b["pose"]: b["front"][-1]["yield"] for b in cycle["poses"] if b["front"]} \
         if cycle is not None and (cycle["poses"] or not cycle["note"]) else None
-    worst = _worst_starts(cycle) if within is not None else None
+    worst = {b["pose"]: worst_start_best(cycle, b) for b in cycle["poses"]} \
+        if within is not None and searched_worst_start(cycle) else None
     return [{"id": p["id"], "faces": faces_text(p["faces"], 8), "area": p["area"], "forced": p["id"] in forced,
              "drop": p.get("drop_probability"),
              "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends,
@@ -185,18 +188,6 @@ def _poses(view: PartView) -> list:
              "cycle": None if within is None else within.get(p["id"], p.get("drop_probability")),
              "worst": None if worst is None else worst.get(p["id"])}
             for p in view.doc.get("poses", [])]
-
-
-def _worst_starts(cycle: dict) -> dict | None:
-    """{pose: the best yield within the cycle from the worst start face} for the poses the
-    fixed cycle's search lists (its worst-start front's last entry; with none, lying as
-    dropped: certain only if every start face is the pose's), None where that search was not
-    made (older documents, or too many start faces)."""
-    if "start_faces" not in cycle or cycle["worst_start_note"].startswith("not searched"):
-        return None
-    starts = set(cycle["start_faces"])
-    return {b["pose"]: b["worst_start_front"][-1]["worst_start"]["yield"] if b["worst_start_front"]
-            else float(starts <= set(b["faces"])) for b in cycle["poses"]}
 
 
 def dist_text(dist, limit: int = DIST_FACES) -> str:
