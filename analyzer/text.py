@@ -167,7 +167,7 @@ def cycle_yield_lines(doc: dict) -> list:
         own = b["planner"]
         if own is not None and not any((e["strategy"], e["tilts_deg"]) == (own["strategy"], own["tilts_deg"])
                                        for e in b["front"]):
-            said += (f"; the planner's strategy {pct(own['yield'])} within the cycle "
+            said += (f"; the planner's strategy {pct(own['yield'])} within the cycle{_alone(own, pct)} "
                      f"({_percent(own['settled_yield'])} once settled)")
         return said + ("" if b["proven"] else "; best found")
     entries = [(f"the target ({faces_text(budget['target']['faces'])})", budget["target"])] \
@@ -198,16 +198,23 @@ def _worst_start(b: dict, pct) -> str:
     strategy's where it is less than the yield (older documents: nothing), and the best for
     that worst start where another strategy does better."""
     last = b["front"][-1] if b["front"] else None
-    said = ""
-    worst = None if last is None else last.get("worst_start")
-    if worst is not None and pct(worst["yield"]) != pct(last["yield"]):  # (else the same, as said, from every face)
-        said = f", {pct(worst['yield'])} from face {worst['face']} alone"
+    said = "" if last is None else _alone(last, pct)
     top = (b.get("worst_start_front") or [None])[-1]
     if top is not None and (last is None or (top["strategy"], top["tilts_deg"]) != (last["strategy"], last["tilts_deg"])):
         said += (f"; from every start face at least {pct(top['worst_start']['yield'])} in {top['length']} "
                  f"step{'s' if top['length'] > 1 else ''} at " + ", ".join(f"{t:.2f}°" for t in top["tilts_deg"])
                  + f" ({top['cycle_s']:g} s)")
     return said
+
+
+def _alone(e: dict, pct) -> str:
+    """', 86.5 % from face 0 alone': a strategy within the cycle from its worst start face,
+    where that reads differently from its yield (else the same from every face, as said;
+    older documents: nothing)."""
+    worst = e.get("worst_start")
+    if worst is None or pct(worst["yield"]) == pct(e["yield"]):
+        return ""
+    return f", {pct(worst['yield'])} from face {worst['face']} alone"
 
 
 def margin_lines(doc: dict, entry: dict) -> list:

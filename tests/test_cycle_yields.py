@@ -368,6 +368,10 @@ def test_text_lines(dynamic_doc):
         if apart:
             digits = 6 if 0.999 <= own["yield"] < 1 else 4
             assert f"the planner's strategy {100 * own['yield']:.{digits}g} % within the cycle" in said[0]
+            w = own["worst_start"]
+            wd = 6 if 0.999 <= w["yield"] < 1 else 4
+            alone = f"{100 * own['yield']:.{digits}g} % within the cycle, {100 * w['yield']:.{wd}g} % from face {w['face']}"
+            assert (alone in said[0]) == (f"{100 * w['yield']:.{wd}g}" != f"{100 * own['yield']:.{digits}g}"), said[0]
     assert any(p["planner"] is not None for p in fc["poses"])
     # Each pose's line says what its best strategy leaves from the worst start face, and the
     # best from every start face where another strategy does better.
