@@ -46,9 +46,13 @@ def test_replays_from_one_face_include_the_worst_start_front(capsys):
     from analyzer.meshio import load_mesh
 
     args = ["--only", "angle_block", "--worst-start", "--from-face", "0", "--repeats", "1", "--max-steps", "1",
-            "--wobbles-per-step", "2"]
+            "--wobbles-per-step", "2", "--faces"]
     assert module.main(args) == 0
-    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| angle_block ")]
+    out = capsys.readouterr().out.splitlines()
+    rows = [line for line in out if line.startswith("| angle_block ")]
+    # (--faces: each row's one start, its face after its one step)
+    assert len([line for line in out if re.fullmatch(r"    start 0: faces after each step \[(\d+|None)\], \d+ wobbles "
+                                                      r"outside the model", line)]) == len(rows)
     plan = analyze_part(load_mesh(module.ROOT / "tests" / "meshes" / "angle_block.STL"),
                         params=PlanParams(model="dynamic"), feeder=Feeder(wobbles_per_step=2))
     _, chosen = module.strategies(cycle_yields(plan), 4, 1, worst_start=True)

@@ -66,14 +66,16 @@ def strategies(cycle, pose: int, max_steps: int | None, worst_start: bool = Fals
 
 
 def from_face(table, sched, settings, face: int, repeats: int, counts, seed: int) -> tuple:
-    """(ended in the pose, the model's expectation) of ``repeats`` replays starting on
-    ``face`` (a random yaw and wobble directions each, seeds (seed, face, i))."""
+    """(ended in the pose, the model's expectation, per start its faces after each step and
+    its wobbles outside the model's transitions) of ``repeats`` replays starting on ``face``
+    (a random yaw and wobble directions each, seeds (seed, face, i))."""
     faces = sched.plan.faces
     tolerances = face_tolerances(faces.normals, faces.edges, settings.face_tol)
-    ended = sum(replay_start(table, sched, faces.normals, tolerances, np.random.default_rng([seed, face, i]),
-                             counts, settings, face).success for i in range(repeats))
+    runs = [replay_start(table, sched, faces.normals, tolerances, np.random.default_rng([seed, face, i]), counts,
+                         settings, face) for i in range(repeats)]
     expected = repeats * replay_odds(sched.plan, tuple(s.tilt for s in sched.steps), sched.outcome, counts, [face])
-    return ended, expected
+    return sum(r.success for r in runs), expected, [(r.step_faces, sum(w.allowed is False for w in r.wobbles))
+                                                    for r in runs]
 
 
 def main(argv=None) -> int:
@@ -87,6 +89,9 @@ def main(argv=None) -> int:
     ap.add_argument("--worst-start", action="store_true", help="also the worst start face's front")
     ap.add_argument("--from-face", type=int, metavar="F", help="start every replay on face F (with --repeats)")
     ap.add_argument("--repeats", type=int, default=10, help="replays from --from-face per strategy (default 10)")
+    ap.add_argument("--faces", action="store_true",
+                    help="with --from-face: after each row, every start's faces after each step (and its "
+                         "wobbles outside the model's transitions)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     starts = (f"{args.repeats} starts on face {args.from_face}" if args.from_face is not None
@@ -111,7 +116,8 @@ def main(argv=None) -> int:
                 sched = sched.with_tilt(i, tilt)
             counts = (cycle.wobbles,) * len(s.actions)
             if args.from_face is not None:
-                ended, expected = from_face(table, sched, settings, args.from_face, args.repeats, counts, args.seed)
+                ended, expected, runs = from_face(table, sched, settings, args.from_face, args.repeats, counts,
+                                                  args.seed)
                 count = f"{ended}/{args.repeats} ({expected:.1f})"
             else:
                 r = replay(table, sched, name, settings=settings, wobbles=counts, drops=args.drops or None,
@@ -121,6 +127,9 @@ def main(argv=None) -> int:
             print(f"| {name} | {pose} ({', '.join(map(str, entry.faces))}) | {label} | {list(s.actions)} ({tilts}) | "
                   f"{cycle.wobbles} | {100 * s.yield_:.2f} % | {100 * s.worst_yield:.2f} % (face {s.worst_face}) | "
                   f"{100 * s.settled:.2f} % | {count} | {time.time() - t0:.0f} |", flush=True)
+            if args.faces and args.from_face is not None:
+                for i, (after, outside) in enumerate(runs):
+                    print(f"    start {i}: faces after each step {list(after)}, {outside} wobbles outside the model")
     return 0
 
 
