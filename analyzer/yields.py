@@ -235,7 +235,7 @@ class CycleYields:
 
 #: The worst start face's search follows a distribution per start face: at most this many
 #: numbers a sequence (start faces times faces; a 1,280-face sphere resting on every face has
-#: 1.6 million, and its search took 94 s where the start distribution's took 0.7 s).
+#: 1.6 million: with its search the cycle search took 94 s, without it 1.7 s).
 WORST_START_NUMBERS = 250_000
 
 #: Start faces' yields this close to the least are all the worst (the lowest id is named).
