@@ -120,7 +120,8 @@ def best_yield_lines(doc: dict) -> list:
         return (f"{_percent(b['settled_yield'])} with {_wobbles(len(b['strategy']))} at "
                 + ", ".join(f"{t:.2f}°" for t in b["tilts_deg"])
                 + f" ({_repetitions(b['repetitions'])}, {_percent(b['yield'])} of parts there after them), "
-                f"against {_percent(dropped)} as dropped" + _worst_settled(b) + ("" if b["proven"] else "; best found")
+                f"against {_percent(dropped)} as dropped" + _alone(b, _percent, "settled_yield")
+                + ("" if b["proven"] else "; best found")
                 + forced)
     rows = []
     target = best.get("target")
@@ -184,15 +185,6 @@ def cycle_yield_lines(doc: dict) -> list:
         + ([f"  ({budget['note']})"] if budget["note"] else [])
 
 
-def _worst_settled(b: dict) -> str:
-    """What a pose's settled best strategy leaves from the worst face a part may start on,
-    where that is less than its yield (older documents: nothing)."""
-    worst = b.get("worst_start")
-    if worst is None or _percent(worst["settled_yield"]) == _percent(b["settled_yield"]):  # (the same, as said)
-        return ""
-    return f", {_percent(worst['settled_yield'])} from face {worst['face']} alone"
-
-
 def _worst_start(b: dict, pct) -> str:
     """What a pose's fixed cycle leaves from the worst face a part may start on: its best
     strategy's where it is less than the yield (older documents: nothing), and the best for
@@ -207,14 +199,14 @@ def _worst_start(b: dict, pct) -> str:
     return said
 
 
-def _alone(e: dict, pct) -> str:
-    """', 86.5 % from face 0 alone': a strategy within the cycle from its worst start face,
-    where that reads differently from its yield (else the same from every face, as said;
-    older documents: nothing)."""
+def _alone(e: dict, pct, key: str = "yield") -> str:
+    """', 86.5 % from face 0 alone': a strategy (its ``key`` yield: within the cycle, or
+    settled) from its worst start face, where that reads differently from its yield (else the
+    same from every face, as said; older documents: nothing)."""
     worst = e.get("worst_start")
-    if worst is None or pct(worst["yield"]) == pct(e["yield"]):
+    if worst is None or pct(worst[key]) == pct(e[key]):
         return ""
-    return f", {pct(worst['yield'])} from face {worst['face']} alone"
+    return f", {pct(worst[key])} from face {worst['face']} alone"
 
 
 def margin_lines(doc: dict, entry: dict) -> list:

@@ -277,7 +277,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
              for _, t in steps]
     wanted = _wanted(poses, target)
     targets = [faces for _, faces in wanted]
-    _, proven, levels = _search(moves, start, targets, feeder.max_wobbles, repeat=True, keep=1)
+    bounds = _bounds(moves, targets, len(start), feeder.max_wobbles)  # (for both searches)
+    _, proven, levels = _search(moves, start, targets, feeder.max_wobbles, repeat=True, keep=1, bounds=bounds)
     # From each face a part may start on, alone: the worst start face's yield (what a
     # replay from every resting face measures).  Its search makes a distribution per face.
     starts, singles = _start_faces(start)
@@ -286,7 +287,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
         worst_note = (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
                       f"{WORST_START_NUMBERS:,} numbers a sequence")
     else:
-        _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1)
+        _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1,
+                                                bounds=bounds)
         worst_note = "" if worst_proven else STOPPED
 
     def made(strategy: tuple, faces: tuple) -> CycleStrategy:  # (on the kernels searched)
@@ -394,7 +396,24 @@ def _settle(wobbling: Wobbling, actions: tuple, start: np.ndarray) -> np.ndarray
     return d
 
 
-def _search(moves: list, starts: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES) -> tuple:
+def _bounds(moves: list, targets: list, n: int, max_steps: int) -> list:
+    """bounds[r]: (n, targets) the best yield from each face with r steps left, the next move
+    chosen knowing the face: no fixed sequence beats it (from any start: nor the least over
+    several starts the least of their bounds).  They depend on the moves, not the starts."""
+    goal = np.zeros((n, len(targets)))
+    for j, faces in enumerate(targets):
+        goal[list(faces), j] = 1.0
+    bounds = [goal]
+    for _ in range(max_steps):
+        best = bounds[-1].copy()
+        for _, backward in moves:
+            np.maximum(best, backward(bounds[-1]), out=best)
+        bounds.append(best)
+    return bounds
+
+
+def _search(moves: list, starts: np.ndarray, targets: list, max_steps: int, repeat: bool, keep: int = TIES,
+            bounds: list | None = None) -> tuple:
     """(per target, the equally best sequences of move indices (at most ``keep``, in the order
     fewest steps, then lowest indices); whether the search finished; per number of steps d
     searched, (per target the best yield with at most d steps, its first sequence)) over
@@ -405,21 +424,12 @@ def _search(moves: list, starts: np.ndarray, targets: list, max_steps: int, repe
     settled step, whose limit is idempotent); ``keep``: the ties kept per target (1 where
     nothing but the yield tells them apart: sequences of one length that leave the same
     distributions are then one, the first kept).  At most ``MAX_SEQUENCES`` sequences are
-    made, and ``MAX_NUMBERS`` numbers in their distributions (S n a sequence)."""
+    made, and ``MAX_NUMBERS`` numbers in their distributions (S n a sequence).  ``bounds``:
+    ``_bounds`` of the same moves and targets, if made already (a second search of them)."""
     starts = np.atleast_2d(np.asarray(starts, dtype=np.float64))
     n_starts, n = starts.shape
-    goal = np.zeros((n, len(targets)))
-    for j, faces in enumerate(targets):
-        goal[list(faces), j] = 1.0
-    # bounds[r]: (n, targets) the best yield from each face with r steps left, the next
-    # move chosen knowing the face: no fixed sequence beats it (from any start: nor the
-    # least over the starts the least of their bounds).
-    bounds = [goal]
-    for _ in range(max_steps):
-        best = bounds[-1].copy()
-        for _, backward in moves:
-            np.maximum(best, backward(bounds[-1]), out=best)
-        bounds.append(best)
+    bounds = _bounds(moves, targets, n, max_steps) if bounds is None else bounds
+    goal = bounds[0]
 
     def least(dists: np.ndarray, values: np.ndarray) -> np.ndarray:
         """(m, targets): per sequence the least over its starts of their expected values."""

@@ -39,7 +39,7 @@ from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable
 from analyzer.simulate.orientation import face_tolerances
 from analyzer.simulate.replay import replay, replay_start
 from analyzer.simulate.run import plan_settings
-from analyzer.simulate.schedule import Schedule
+from analyzer.simulate.schedule import cycle_schedule
 from analyzer.yields import cycle_yields
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -111,9 +111,7 @@ def main(argv=None) -> int:
         table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
         for label, s in chosen:
             t0 = time.time()
-            sched = Schedule(plan, s.actions, entry.faces)
-            for i, tilt in enumerate(s.tilts):
-                sched = sched.with_tilt(i, tilt)
+            sched = cycle_schedule(plan, s, entry.faces)
             counts = (cycle.wobbles,) * len(s.actions)
             if args.from_face is not None:
                 ended, expected, runs = from_face(table, sched, settings, args.from_face, args.repeats, counts,

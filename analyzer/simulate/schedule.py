@@ -156,7 +156,13 @@ def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None, wo
                             + ("there as dropped, from the worst start face" if worst_start else "there as dropped")
                             + "; nothing to replay"
                             + (f" ({cycle.worst_note})" if worst_start and cycle.worst_note else ""))
-    schedule = Schedule(plan, front[-1].actions, entry.faces)
-    for i, tilt in enumerate(front[-1].tilts):
+    return cycle_schedule(plan, front[-1], entry.faces), (cycle.wobbles,) * len(front[-1].actions)
+
+
+def cycle_schedule(plan: PartPlan, strategy, faces) -> Schedule:
+    """The schedule of a strategy within the fixed cycle (``yields.CycleStrategy``) onto
+    ``faces``: its actions, each at the tilt the search chose for it."""
+    schedule = Schedule(plan, strategy.actions, faces)
+    for i, tilt in enumerate(strategy.tilts):
         schedule = schedule.with_tilt(i, tilt)
-    return schedule, (cycle.wobbles,) * len(front[-1].actions)
+    return schedule
