@@ -15,7 +15,7 @@ each model ends:
 All three use the simulator's body (``analyzer.simulate.body.rigid_part`` at 1 m): its
 centre of mass and inertia.
 
-    python validation/event_wobbles.py [--n 36] [--ramp 2] [--faces 2,3,6]
+    python validation/event_wobbles.py [--n 36] [--ramp 2] [--faces 2,3,6] [--tilt DEG]
 
 About 3 min of CPU at the defaults, nearly all of it the event model's. Results are in
 validation/README.md.
@@ -56,6 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=36, help="downhill directions per start face (default 36)")
     ap.add_argument("--ramp", type=float, default=SETTINGS.ramp_s,
                     help=f"seconds of each cosine ramp (default {SETTINGS.ramp_s:g}, the replay's)")
+    ap.add_argument("--tilt", type=float, help="the wobble's tilt in degrees (default the plan's first step's)")
     args = ap.parse_args(argv)
     settings = replace(SETTINGS, ramp_s=args.ramp)
     seed, points = POLYTOPES["C"]
@@ -65,12 +66,13 @@ def main(argv=None) -> int:
     faces = plan.faces
     # The simulator's centre of mass and inertia, back in mesh units for the dynamic model.
     rigid = dynamics.rigid_part(faces, body.com / body.scale, body.inertia / body.scale ** 2)
-    tilt = recommended_schedule(plan).steps[0].tilt
+    tilt = recommended_schedule(plan).steps[0].tilt if args.tilt is None else math.radians(args.tilt)
     table = MujocoTable(body, settings)
     tol = face_tolerances(faces.normals, faces.edges, settings.face_tol)
     event_body = et.body(np.asarray(body.vertices), body.com, body.inertia, faces.normals)
     gravity = et.WobbleGravity(tilt, settings.ramp_s * UNITS_PER_S, settings.hold_s * UNITS_PER_S)
-    print(f"polytope C, the plan's first wobble at {math.degrees(tilt):.2f}°, ramps {settings.ramp_s:g} s, "
+    which = "the plan's first" if args.tilt is None else "a"
+    print(f"polytope C, {which} wobble at {math.degrees(tilt):.2f}°, ramps {settings.ramp_s:g} s, "
           f"{args.n} directions per start face\n")
     print("| start face | the dynamic model ends on | MuJoCo ends on | the event model ends on | "
           "event = MuJoCo | dynamic = MuJoCo |")

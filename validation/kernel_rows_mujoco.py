@@ -1,0 +1,101 @@
+"""Rows of the dynamic model's wobble kernel against MuJoCo, on the table the plans are replayed on.
+
+A replay that falls short of what the plan's kernels expect says that some probability is
+wrong, not which. This script measures rows of the kernel directly. From each given start
+face it runs N single wobbles at one tilt in ``analyzer.simulate``'s scene, at the ramps a
+dynamic-model plan is replayed at (``plan_settings``: 20 s at 1 m). Each wobble starts afresh:
+the part is placed on the face (a random yaw), settles, and is wobbled once in a random
+downhill direction. The face it ends on is counted and compared with the row of
+``analyzer.wobble_kernel`` for the part planned with ``--model dynamic``.
+
+    python validation/kernel_rows_mujoco.py --part C --tilt 33.32 --faces 0,5,1,3 [--n 60] [--seed 7]
+
+About 0.8 s of CPU per wobble. z is (simulated - model) / the binomial standard error (floored
+at half a count where the model says 0); TV is the total variation distance of the row. The
+parts are validation/replay_plans.py's random polytopes A, B and C. Results are in
+validation/README.md.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from replay_plans import POLYTOPES  # noqa: E402
+
+from analyzer import PlanParams, analyze_part, wobble_kernel  # noqa: E402
+from analyzer.shapes import convex_mesh, random_polytope  # noqa: E402
+from analyzer.simulate.body import rigid_part  # noqa: E402
+from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable  # noqa: E402
+from analyzer.simulate.orientation import face_tolerances, resting_face, resting_rotation  # noqa: E402
+from analyzer.simulate.run import plan_settings  # noqa: E402
+from analyzer.simulate.wobble import Wobble  # noqa: E402
+
+#: Model probabilities below this are left out of a row's table unless MuJoCo reaches the face.
+SHOWN = 1e-4
+
+
+def row_text(face: int, counts: Counter, n: int, model: np.ndarray) -> str:
+    """One start face's markdown row: each end face as MuJoCo's share / the model's (z), over
+    the wobbles that started on the face (``counts``: end face, None for no face at rest, or
+    "left before the wobble")."""
+    n = n - counts.get("left before the wobble", 0)
+    ends = sorted({int(j) for j in np.flatnonzero(model > SHOWN)} | {k for k in counts if isinstance(k, int)})
+    cells = []
+    for j in ends:
+        p, s = float(model[j]), counts.get(j, 0) / n
+        se = math.sqrt(max(p * (1 - p), 0.25 / n) / n)
+        cells.append(f"{j}: {s:.3f} / {p:.3f} ({(s - p) / se:+.1f})")
+    moving = counts.get(None, 0)
+    tv = 0.5 * (sum(abs(counts.get(j, 0) / n - float(model[j])) for j in range(len(model))) + moving / n)
+    return f"| {face} | {n} | {'; '.join(cells)} | {moving} | {tv:.3f} |"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--part", default="C", choices=sorted(POLYTOPES), help="random polytope (default C)")
+    ap.add_argument("--tilt", type=float, required=True, help="the wobble's tilt, degrees")
+    ap.add_argument("--faces", required=True, help="start faces, comma-separated")
+    ap.add_argument("--n", type=int, default=60, help="wobbles per start face (default 60)")
+    ap.add_argument("--seed", type=int, default=7)
+    args = ap.parse_args(argv)
+    seed, points = POLYTOPES[args.part]
+    mesh = convex_mesh(random_polytope(np.random.default_rng(seed), points))
+    plan = analyze_part(mesh, params=PlanParams(model="dynamic"))
+    settings = plan_settings(plan, SETTINGS)
+    table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
+    faces = plan.faces
+    tol = face_tolerances(faces.normals, faces.edges, settings.face_tol)
+    kernel = wobble_kernel(plan, args.tilt)
+    tilt = math.radians(args.tilt)
+    print(f"polytope {args.part}, one wobble at {args.tilt:.2f}°, ramps {settings.ramp_s:g} s, seed {args.seed}\n")
+    print("| start face | wobbles | end face: MuJoCo / the model (z) | no face at rest | TV |")
+    print("|---|---|---|---|---|")
+    for face in (int(f) for f in args.faces.split(",")):
+        if not plan.transitions.stable[face]:
+            raise SystemExit(f"face {face} is not a resting face of polytope {args.part}")
+        rng = np.random.default_rng([args.seed, face])
+        counts: Counter = Counter()
+        t0 = time.process_time()
+        for _ in range(args.n):
+            table.place(resting_rotation(faces.normals[face], rng.uniform(0, 2 * math.pi)))
+            table.settle()
+            if resting_face(faces.normals, tol, table.rotation()) != face:
+                counts["left before the wobble"] += 1
+                continue
+            _, at_rest = table.wobble(Wobble(tilt, float(rng.uniform(0, 2 * math.pi)), settings.ramp_s,
+                                             settings.hold_s))
+            counts[resting_face(faces.normals, tol, table.rotation()) if at_rest else None] += 1
+        print(row_text(face, counts, args.n, kernel[face]) + f" <!-- {time.process_time() - t0:.0f} s -->",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
