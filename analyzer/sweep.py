@@ -208,6 +208,8 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts, tol: float = KERNEL
     this assumes no run of directions narrower than the grid step hides between two
     directions with the same outcome."""
     tilts = [float(t) for t in tilts]
+    if not tilts:  # (its refinement would still visit every face: callers ask with none made yet)
+        return []
     if not len(samples.face):
         none = np.zeros(0, dtype=np.int64)
         return [(none, none, none * 0.0, none * 0.0) for _ in tilts]
