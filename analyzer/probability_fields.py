@@ -111,8 +111,9 @@ def best_yield_fields(best, spectrum, deg) -> dict | None:
     ``yields.BestYields`` (None: no probabilities): per pose, and for a declared target, its
     best strategy with its steps' tilts and windows (from the plan's ``spectrum``), its
     settled yield, the fields of every strategy's odds (without the steps' distributions: a
-    CAD part has dozens of poses), the feeder's probability flags and its worst start face;
-    ``deg`` rounds degrees as the document does."""
+    CAD part has dozens of poses), the feeder's probability flags, its worst start face and
+    the strategy that does best from the worst start face; ``deg`` rounds degrees as the
+    document does."""
     if best is None:
         return None
     feeder = best.feeder
@@ -125,10 +126,18 @@ def best_yield_fields(best, spectrum, deg) -> dict | None:
                 "forced": b.forced, "proven": b.proven,
                 "flags": [code for code, _ in feeder.settle_problems(b.odds.repetitions, b.odds.yield_on(b.faces))],
                 "worst_start": None if b.worst_face is None else {"face": b.worst_face,
-                                                                  "settled_yield": _p(b.worst_settled)}}
+                                                                  "settled_yield": _p(b.worst_settled)},
+                "worst_start_strategy": None if b.worst_start_actions is None else {
+                    "strategy": list(b.worst_start_actions), "length": len(b.worst_start_actions),
+                    "tilts_deg": [deg(t) for t in b.worst_start_tilts],
+                    "windows_deg": [[deg(spectrum.window_lo[k]), deg(spectrum.window_hi[k])]
+                                    for k in b.worst_start_actions],
+                    "face": b.worst_start_face, "settled_yield": _p(b.worst_start_settled),
+                    "proven": b.worst_start_proven}}
     return {"actions_searched": list(best.actions), "note": best.note,
             "poses": [{"pose": b.pose, **entry(b)} for b in best.poses],
-            "target": None if best.target is None else entry(best.target), "start_faces": list(best.starts)}
+            "target": None if best.target is None else entry(best.target), "start_faces": list(best.starts),
+            "worst_start_note": best.worst_note}
 
 
 def cycle_yield_fields(budget, spectrum, deg) -> dict | None:

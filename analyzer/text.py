@@ -121,6 +121,7 @@ def best_yield_lines(doc: dict) -> list:
                 + ", ".join(f"{t:.2f}°" for t in b["tilts_deg"])
                 + f" ({_repetitions(b['repetitions'])}, {_percent(b['yield'])} of parts there after them), "
                 f"against {_percent(dropped)} as dropped" + _alone(b, _percent, "settled_yield")
+                + _settled_worst_start(b)
                 + ("" if b["proven"] else "; best found")
                 + forced)
     rows = []
@@ -193,10 +194,25 @@ def _worst_start(b: dict, pct) -> str:
     said = "" if last is None else _alone(last, pct)
     top = (b.get("worst_start_front") or [None])[-1]
     if top is not None and (last is None or (top["strategy"], top["tilts_deg"]) != (last["strategy"], last["tilts_deg"])):
-        said += (f"; from every start face at least {pct(top['worst_start']['yield'])} in {top['length']} "
-                 f"step{'s' if top['length'] > 1 else ''} at " + ", ".join(f"{t:.2f}°" for t in top["tilts_deg"])
-                 + f" ({top['cycle_s']:g} s)")
+        said += _every_face(top, pct(top["worst_start"]["yield"]),
+                            f"in {top['length']} step{'s' if top['length'] > 1 else ''}") + f" ({top['cycle_s']:g} s)"
     return said
+
+
+def _settled_worst_start(b: dict) -> str:
+    """A pose's settled best yield from every face a part may start on, where another
+    strategy does better from the worst of them than the best strategy does (older
+    documents: nothing)."""
+    w = b.get("worst_start_strategy")
+    if w is None or w["strategy"] == b["strategy"]:
+        return ""
+    return _every_face(w, _percent(w["settled_yield"]), f"with {_wobbles(w['length'])}")
+
+
+def _every_face(e: dict, share: str, steps: str) -> str:
+    """'; from every start face at least 44.3 % in 2 steps at 74.45°, 38.94°': a strategy
+    ``e`` (its steps ``steps``, its tilts) that leaves ``share`` from the worst start face."""
+    return f"; from every start face at least {share} {steps} at " + ", ".join(f"{t:.2f}°" for t in e["tilts_deg"])
 
 
 def _alone(e: dict, pct, key: str = "yield") -> str:

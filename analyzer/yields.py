@@ -25,8 +25,9 @@ does better.  A pose that does best as dropped (no step) is left out of the answ
 forced; a declared target is searched as one more pose, the union of its faces.  Past
 ``MAX_ACTIONS`` performable actions no search is made; past ``MAX_SEQUENCES`` sequences (or
 ``MAX_NUMBERS`` numbers in their distributions) it stops and says its answers are the best
-found, not proven best.  Within a fixed cycle (``cycle_search``) a second front ranks by the
-worst start face's yield.  ``search`` works with
+found, not proven best.  A second search ranks by the worst start face's settled yield (the
+least over the faces a part may start on, each alone: what a part arriving on any face gets),
+and within a fixed cycle (``cycle_search``) a second front does.  ``search`` works with
 either model's kernel; ``best_yields`` gives the dynamic model's only, since the
 quasi-static models' best strategies failed in MuJoCo (``QUASI_STATIC_NOTE``).  Face ids as
 in ``hull.py``; radians inside.
@@ -74,6 +75,11 @@ class BestYield:
     worst_face, worst_settled: of the faces a part may start on (``BestYields.starts``), the
                  one the settled strategy leaves in the pose least often (the lowest id of
                  equals), and that probability (None where too many to follow each).
+    worst_start_actions, worst_start_tilts, worst_start_face, worst_start_settled: the
+                 strategy whose worst start face's settled yield is the largest (``actions``
+                 itself where it does as well), its tilts (radians), that face and yield;
+                 None where that search was not made (``BestYields.worst_note``).
+    worst_start_proven: that search finished.
     """
 
     pose: int | None
@@ -85,6 +91,11 @@ class BestYield:
     proven: bool
     worst_face: int | None = None
     worst_settled: float | None = None
+    worst_start_actions: tuple | None = None
+    worst_start_tilts: tuple | None = None
+    worst_start_face: int | None = None
+    worst_start_settled: float | None = None
+    worst_start_proven: bool = False
 
 
 @dataclass(frozen=True)
@@ -95,7 +106,9 @@ class BestYields:
     feeder's limits); ``note``: why no search was made or why it is not proven ('' if it
     was made and finished); ``feeder``: the limits searched within; ``target``: the
     declared target's best yield (its ``pose`` None), or None; ``starts``: the faces a part
-    may start on (those of the start distribution), whose worst each strategy names."""
+    may start on (those of the start distribution), whose worst each strategy names;
+    ``worst_note``: why the worst start face's search was not made or is not proven ('' if
+    it was made and finished)."""
 
     poses: tuple
     actions: tuple
@@ -103,6 +116,7 @@ class BestYields:
     note: str = ""
     target: BestYield | None = None
     starts: tuple = ()
+    worst_note: str = ""
 
 
 def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, feeder, forced: dict,
@@ -113,7 +127,8 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
     {pose: Strategy} the planner forces."""
     performable = _performable(spectrum, feeder)
     if len(performable) > MAX_ACTIONS:
-        return BestYields(poses=(), actions=(), feeder=feeder, note=_too_many(performable))
+        note = _too_many(performable)
+        return BestYields(poses=(), actions=(), feeder=feeder, note=note, worst_note=note)
     mine = _mine(forced, target)
     wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
     q, cap = feeder.settle_probability, feeder.max_repetitions
@@ -124,38 +139,64 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
         if reps is not None and reps <= cap:
             chains[k] = chain
     wanted = _wanted(poses, target)
+    targets = [faces for _, faces in wanted]
     order = sorted(chains)
     moves = [(chains[k].limit, chains[k].limit_values) for k in order]
-    found, proven, _ = _search(moves, start, [faces for _, faces in wanted], feeder.max_wobbles, repeat=False)
-    memo = {(): StrategyOdds(start=start, steps=())}
+    bounds = _bounds(moves, targets, len(start), feeder.max_wobbles)  # (for both searches)
+    found, proven, _ = _search(moves, start, targets, feeder.max_wobbles, repeat=False, bounds=bounds)
+    # From each face a part may start on, alone: the strategies whose worst start face does best.
     starts, singles = _start_faces(start)
+    if len(singles):
+        worst_found, worst_proven, _ = _search(moves, singles, targets, feeder.max_wobbles, repeat=False,
+                                               bounds=bounds)
+        worst_note = "" if worst_proven else STOPPED
+    else:
+        worst_found, worst_proven, worst_note = [None] * len(wanted), False, _not_searched(starts, start)
+    memo = {(): StrategyOdds(start=start, steps=())}
 
     def worst(actions, faces) -> tuple:  # (each start face's settled yield, the least)
         each = singles
         for k in actions:
             each = wobbling.chain_at(wobbling.chosen[k]).limit(each)
         return _worst(each, faces, starts)
+
+    def pick(ties) -> tuple:  # (the fewest steps, then expected wobbles, then the lowest actions)
+        ties = [tuple(order[i] for i in t) for t in ties]
+        return min(ties, key=lambda a: (len(a), round(wobbling.odds(a, memo).expected_wobbles, 9), a))
     out = []
-    for (p, faces), ties in zip(wanted, found):
-        faces, ties = tuple(faces), [tuple(order[i] for i in t) for t in ties]
+    for (p, faces), ties, worst_ties in zip(wanted, found, worst_found):
+        faces = tuple(faces)
 
         def settled(actions, faces=faces) -> float:
             return _share(_settle(wobbling, actions, start), faces)
-        actions = min(ties, key=lambda a: (len(a), round(wobbling.odds(a, memo).expected_wobbles, 9), a))
+        actions = pick(ties)
         # The planner's own strategy wherever the feeder can perform it and it does as well:
         # one strategy per forced pose (or reached target).
         own = mine.get(p)
-        if own is not None and own.feasible and settled(tuple(own.actions)) >= settled(actions) - TOL:
-            actions = tuple(own.actions)
+        own = tuple(own.actions) if own is not None and own.feasible else None
+        if own is not None and settled(own) >= settled(actions) - TOL:
+            actions = own
         if actions or p in mine or p is None:  # (a pose that does best as dropped is left out)
             face, least = worst(actions, faces)
+            fields = {}
+            if worst_ties is not None:
+                # The strategy above, or the planner's, wherever it does as well from the worst face.
+                best_worst = pick(worst_ties)
+                top = worst(best_worst, faces)[1]
+                best_worst = next((a for a in (actions, own) if a is not None and worst(a, faces)[1] >= top - TOL),
+                                  best_worst)
+                w_face, w_least = worst(best_worst, faces)
+                fields = dict(worst_start_actions=best_worst, worst_start_face=w_face, worst_start_settled=w_least,
+                              worst_start_tilts=tuple(wobbling.chosen[k] for k in best_worst),
+                              worst_start_proven=worst_proven)
             out.append(BestYield(pose=p, faces=faces, actions=actions, settled=settled(actions),
                                  odds=wobbling.odds(actions, memo), forced=p in mine, proven=proven,
-                                 worst_face=face, worst_settled=least))
+                                 worst_face=face, worst_settled=least, **fields))
     note = "" if proven else STOPPED
     has_target = target is not None and bool(target.faces)
     return BestYields(poses=tuple(out[:len(out) - has_target]), actions=tuple(sorted(chains)), feeder=feeder,
-                      note=note, target=out[-1] if has_target else None, starts=tuple(starts.tolist()))
+                      note=note, target=out[-1] if has_target else None, starts=tuple(starts.tolist()),
+                      worst_note=worst_note)
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,8 +299,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     budget = feeder.wobbles_per_step
     performable = _performable(spectrum, feeder)
     if len(performable) > MAX_ACTIONS:
-        return CycleYields(poses=(), actions=(), moves=0, wobbles=budget, feeder=feeder,
-                            note=_too_many(performable))
+        note = _too_many(performable)
+        return CycleYields(poses=(), actions=(), moves=0, wobbles=budget, feeder=feeder, note=note, worst_note=note)
     mine = _mine(forced, target)
     wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
     accuracy = math.radians(feeder.tilt_accuracy_deg)
@@ -283,9 +324,7 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
     # replay from every resting face measures).  Its search makes a distribution per face.
     starts, singles = _start_faces(start)
     if not len(singles):  # (then no strategy says its worst start)
-        worst_proven, worst_levels = False, []
-        worst_note = (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
-                      f"{WORST_START_NUMBERS:,} numbers a sequence")
+        worst_proven, worst_levels, worst_note = False, [], _not_searched(starts, start)
     else:
         _, worst_proven, worst_levels = _search(moves, singles, targets, feeder.max_wobbles, repeat=True, keep=1,
                                                 bounds=bounds)
@@ -375,6 +414,12 @@ def _start_faces(start: np.ndarray) -> tuple:
     singles = np.zeros((len(starts), len(start)))
     singles[np.arange(len(starts)), starts] = 1.0
     return starts, singles
+
+
+def _not_searched(starts: np.ndarray, start: np.ndarray) -> str:
+    """Why the worst start face's search is not made (``_start_faces`` gave no rows)."""
+    return (f"not searched: {len(starts)} start faces of {len(start)} faces, more than "
+            f"{WORST_START_NUMBERS:,} numbers a sequence")
 
 
 def _worst(each: np.ndarray, faces, starts: np.ndarray) -> tuple:
@@ -516,13 +561,14 @@ def best_yields(plan, any_model: bool = False) -> BestYields | None:
     if plan.probabilities is None:
         return None
     if plan.wobbles is None and not any_model:
-        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=QUASI_STATIC_NOTE)
+        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=QUASI_STATIC_NOTE, worst_note=QUASI_STATIC_NOTE)
     hierarchy = plan.hierarchy if plan.wobbles is None else plan.wobbles
     try:
         return search(plan_wobbles(plan), plan.spectrum, hierarchy, plan.poses, plan.probabilities.start,
                       plan.feeder, dict(plan.poses.orientable), plan.target)
     except GeometryError as exc:  # a kernel at an action no strategy used: the part's document stands
-        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=f"not searched: {exc}")
+        return BestYields(poses=(), actions=(), feeder=plan.feeder, note=f"not searched: {exc}",
+                          worst_note=f"not searched: {exc}")
 
 
 def cycle_yields(plan, any_model: bool = False) -> CycleYields | None:
@@ -538,5 +584,5 @@ def cycle_yields(plan, any_model: bool = False) -> CycleYields | None:
                              plan.feeder, dict(plan.poses.orientable), plan.target)
     except GeometryError as exc:
         return CycleYields(poses=(), actions=(), moves=0, wobbles=plan.feeder.wobbles_per_step, feeder=plan.feeder,
-                            note=f"not searched: {exc}")
+                            note=f"not searched: {exc}", worst_note=f"not searched: {exc}")
 

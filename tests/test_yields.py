@@ -91,19 +91,31 @@ def test_limit_is_the_long_run_average_of_the_kernel(path):
 
 # ------------------------------------------------------------------ the search
 def _enumerated(plan, best):
-    """Per pose the largest settled yield over every sequence the search may take, and the
-    fewest steps reaching it."""
+    """Per pose the largest settled yield over every sequence the search may take and the
+    fewest steps reaching it, then the same for the worst start face's settled yield (each
+    start face settled alone)."""
     w = plan_wobbles(plan)
     acts, K = best.actions, plan.feeder.max_wobbles
     out = {}
     seqs = [()] + [s for n in range(1, K + 1) for s in itertools.product(acts, repeat=n)
                    if all(a != b for a, b in zip(s, s[1:]))]
     dists = {s: yields._settle(w, s, plan.probabilities.start) for s in seqs}
+    singles = np.eye(len(plan.probabilities.start))[list(best.starts)]
+    each = {s: yields._settle(w, s, singles) for s in seqs}
     for pose, faces in enumerate(plan.poses.members):
         ys = {s: float(d[list(faces)].sum()) for s, d in dists.items()}
-        top = max(ys.values())
-        out[pose] = (top, min(len(s) for s, y in ys.items() if y >= top - yields.TOL))
+        worst = {s: float(e[:, list(faces)].sum(axis=1).min()) for s, e in each.items()}
+        top, w_top = max(ys.values()), max(worst.values())
+        out[pose] = (top, min(len(s) for s, y in ys.items() if y >= top - yields.TOL),
+                     w_top, min(len(s) for s, y in worst.items() if y >= w_top - yields.TOL))
     return out
+
+
+def _worst_settled(plan, actions, faces, starts) -> float:
+    """The least over ``starts`` of each start face's settled yield of ``actions`` in ``faces``."""
+    w = plan_wobbles(plan)
+    return min(float(yields._settle(w, tuple(actions), np.eye(len(plan.probabilities.start))[f])[list(faces)].sum())
+               for f in starts)
 
 
 def _check_against_enumeration(plan):
@@ -111,10 +123,11 @@ def _check_against_enumeration(plan):
     assert best.note == ""
     truth = _enumerated(plan, best)
     listed = {b.pose for b in best.poses}
-    for pose, (top, fewest) in truth.items():  # a pose left out does best as dropped
+    for pose, (top, fewest, _, _) in truth.items():  # a pose left out does best as dropped
         assert pose in listed or fewest == 0, pose
+    assert best.worst_note == ""
     for b in best.poses:
-        top, fewest = truth[b.pose]
+        top, fewest, w_top, w_fewest = truth[b.pose]
         if b.forced and b.actions not in [()] and set(b.actions) - set(best.actions):
             continue  # (the planner's strategy, with an action the search does not take)
         assert b.proven
@@ -128,6 +141,19 @@ def _check_against_enumeration(plan):
         assert b.worst_settled == pytest.approx(min(per.values()), abs=1e-12)
         assert b.worst_face == min(f for f, y in per.items() if y <= min(per.values()) + yields.WORST_ROUNDOFF)
         assert b.worst_settled <= b.settled + 1e-12
+        # The strategy whose worst start face does best: the enumeration's best least, the
+        # strategy above where it reaches it, else one of the fewest steps that does.
+        if set(b.actions) <= set(best.actions):
+            assert b.worst_start_proven
+            assert b.worst_start_settled == pytest.approx(w_top, abs=1e-9), b.pose
+            assert b.worst_start_settled >= b.worst_settled - 1e-12
+            if b.worst_settled >= w_top - yields.TOL:
+                assert b.worst_start_actions == b.actions
+            else:
+                assert len(b.worst_start_actions) == w_fewest, b.pose
+        assert b.worst_start_settled == pytest.approx(
+            _worst_settled(plan, b.worst_start_actions, b.faces, best.starts), abs=1e-12)
+        assert b.worst_start_tilts == tuple(plan_wobbles(plan).chosen[k] for k in b.worst_start_actions)
     assert best.starts == tuple(np.flatnonzero(plan.probabilities.start > 0).tolist())
     return best
 
@@ -141,6 +167,17 @@ def test_search_finds_what_enumerating_every_sequence_finds(path):
     for k in best.actions:
         reps = w.chain_at(w.chosen[k]).worst_repetitions(0.999, cap=51)
         assert reps is not None and reps <= 50
+
+
+@pytest.mark.parametrize("path", [MESHES / "angle_block.STL", DEMO / "brackets" / "l_bracket.stl"],
+                         ids=lambda p: p.stem)
+def test_the_worst_start_faces_search_finds_what_enumerating_finds(path):
+    # Dynamic plans where the strategy best for dropped parts strands those starting on face 0
+    # (angle_block's pose 4, the L-bracket's pose 2) and another does better from every face.
+    plan = analyze_part(path, params=PlanParams(model="dynamic"))
+    best = _check_against_enumeration(plan)
+    differ = [b for b in best.poses if b.worst_start_actions != b.actions]
+    assert differ and all(b.worst_start_settled > b.worst_settled + 0.1 for b in differ)
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -186,6 +223,19 @@ def test_limits_say_why(monkeypatch):
     monkeypatch.setattr(yields, "MAX_SEQUENCES", 5)
     b = _best(plan)
     assert "not proven" in b.note and not any(p.proven for p in b.poses)
+    assert "not proven" in b.worst_note and not any(p.worst_start_proven for p in b.poses)
+
+
+def test_the_worst_start_faces_search_is_left_out_past_its_memory_and_says_so(monkeypatch):
+    plan = analyze_part(MESHES / "angle_block.STL", params=PlanParams(model="dynamic"))
+    monkeypatch.setattr(yields, "WORST_START_NUMBERS", len(plan.probabilities.start) - 1)
+    b = yields.best_yields(plan)
+    assert b.worst_note.startswith("not searched:") and b.poses
+    assert all(p.worst_start_actions is None and p.worst_start_settled is None for p in b.poses)
+    doc = plan_to_dict(plan, "angle_block")
+    assert doc["best_yields"]["worst_start_note"] == b.worst_note
+    assert all(e["worst_start_strategy"] is None for e in doc["best_yields"]["poses"])
+    assert not any("from every start face" in line for line in best_yield_lines(doc))
 
 
 def test_invariant_under_rotation_and_scale():
@@ -251,6 +301,19 @@ def test_document_fields_and_text():
     # (angle_block's pose 4: the best settled strategy strands the parts that start on face 0.)
     four = next(e for e in by["poses"] if e["pose"] == 4)
     assert four["worst_start"] == {"face": 0, "settled_yield": 0.0} and four["settled_yield"] > 0.5
+    # ... and another does better from every face; the line says so, the strategy's own steps.
+    assert by["worst_start_note"] == ""
+    w = four["worst_start_strategy"]
+    assert w["strategy"] != four["strategy"] and w["proven"] and w["length"] == len(w["strategy"])
+    assert w["face"] in by["start_faces"] and 0.5 < w["settled_yield"] <= four["settled_yield"]
+    assert w["settled_yield"] == pytest.approx(_worst_settled(plan, w["strategy"], four["faces"], by["start_faces"]),
+                                               abs=1e-9)
+    line = next(x for x in lines if x.startswith("  pose 4 ("))
+    assert (f"; from every start face at least {100 * w['settled_yield']:.4g} % with {w['length']} wobbles at "
+            + ", ".join(f"{t:.2f}°" for t in w["tilts_deg"])) in line
+    for entry in by["poses"]:  # (the same strategy: nothing more is said)
+        if entry["worst_start_strategy"]["strategy"] == entry["strategy"] and entry["pose"] != 4:
+            assert "from every start face" not in next((x for x in lines if x.startswith(f"  pose {entry['pose']} (")), "")
     json.dumps(doc, allow_nan=False)
 
 
@@ -321,7 +384,8 @@ def test_quasi_static_plans_say_to_plan_with_the_dynamic_model():
     # document says so instead of giving them.
     doc = plan_to_dict(analyze_part(MESHES / "angle_block.STL"), "a")
     assert doc["best_yields"] == {"actions_searched": [], "note": yields.QUASI_STATIC_NOTE, "poses": [],
-                                  "target": None, "start_faces": [], "fixed_cycle": None}
+                                  "target": None, "start_faces": [], "worst_start_note": yields.QUASI_STATIC_NOTE,
+                                  "fixed_cycle": None}
     assert best_yield_lines(doc) == [f"Best yields: {yields.QUASI_STATIC_NOTE}"]
     dynamic = plan_to_dict(analyze_part(DEMO / "brackets" / "l_bracket.stl", params=PlanParams(model="dynamic")), "l")
     assert dynamic["best_yields"]["note"] == "" and dynamic["best_yields"]["poses"]
