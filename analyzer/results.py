@@ -26,13 +26,14 @@ SUMMARY_COLUMNS = ("part", "status", "file", "n_faces", "n_stable", "n_orientabl
                    "warnings", "sha256", "cached", "seconds", "json", "poses", "orientable_poses", "symmetry_order",
                    "sim_success", "com_margin", "com_margin_pct", "com_margin_feeder_pct", "com_margin_limit", "n_advice",
                    "yield", "repetitions", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
-                   "best_yield_pose", "best_yield", "cycle_yield_pose", "cycle_yield", "cycle_worst_start_yield")
+                   "best_yield_pose", "best_yield", "cycle_yield_pose", "cycle_yield", "cycle_worst_start_yield",
+                   "best_worst_start_yield")
 #: summary.csv columns holding numbers (empty for failed parts).
 INT_COLUMNS = ("n_faces", "n_stable", "n_orientable", "min_outcome_size", "shortest_len", "poses",
                "orientable_poses", "symmetry_order", "n_advice", "repetitions", "best_yield_pose", "cycle_yield_pose")
 FLOAT_COLUMNS = ("min_window_deg", "max_tilt_deg", "seconds", "sim_success", "com_margin", "com_margin_pct",
                  "com_margin_feeder_pct", "yield", "expected_wobbles", "cycle_s", "sim_expected", "min_ramp_s",
-                 "best_yield", "cycle_yield", "cycle_worst_start_yield")
+                 "best_yield", "cycle_yield", "cycle_worst_start_yield", "best_worst_start_yield")
 
 
 def json_path(part_id: str) -> str:
@@ -93,6 +94,9 @@ def summary_row(doc: dict, cached: bool, seconds: float | None) -> dict:
         if free:
             top = max(free, key=lambda b: (b["settled_yield"], -b["pose"]))
             row.update(best_yield_pose=top["pose"], best_yield=top["settled_yield"])
+            # (The same pose from its worst start face, settled: the best guarantee there.)
+            if top.get("worst_start_strategy") is not None:
+                row.update(best_worst_start_yield=top["worst_start_strategy"]["settled_yield"])
         # The highest yield within the feeder's wobbles a step, over every pose (a forced one
         # too: its fixed cycle may fall short of certain).
         cycle = (doc.get("best_yields") or {}).get("fixed_cycle")

@@ -402,6 +402,8 @@ def test_summary_columns_give_the_highest_best_yield_of_a_pose_not_forced():
     free = [b for b in _best(plan).poses if not b.forced]
     top = max(free, key=lambda b: b.settled)
     assert row["best_yield_pose"] == top.pose and row["best_yield"] == pytest.approx(top.settled, abs=1e-9)
+    assert row["best_worst_start_yield"] == pytest.approx(top.worst_start_settled, abs=1e-9)
+    assert top.worst_start_settled > top.worst_settled + 0.1  # (angle_block's pose 4: another strategy's)
     physical = part_document(spec, "0" * 64, {"status": "ok", "doc": plan_to_dict(analyze_part(MESHES / "angle_block.STL"))})
     assert summary_row(physical, cached=False, seconds=0.0)["best_yield"] is None
 
