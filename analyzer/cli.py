@@ -185,9 +185,8 @@ def cmd_simulate(args) -> int:
     run = load_simulator()
     from .simulate.text import replay_text, scan_text
 
-    if args.worst_start and args.fixed_cycle is None:
-        raise AnalyzerError("--worst-start chooses among the strategies within the fixed cycle: it needs "
-                            "--pose P --fixed-cycle")
+    if args.worst_start and args.pose is None:
+        raise AnalyzerError("--worst-start replays a pose's best strategy for the worst start face: it needs --pose P")
     target = Target.parse(args.target, args.target_tol) if args.target else None
     mesh = load_mesh(args.part)
     plan = analyze_part(mesh, com=args.com, params=params_from_args(args), target=target,
@@ -196,7 +195,8 @@ def cmd_simulate(args) -> int:
     if args.pose is not None:  # a pose's best-yield strategy instead of the recommended one
         if args.scan:
             raise AnalyzerError("--scan scans the recommended strategy's windows; it does not go with --pose")
-        schedule, repetitions = (run.best_yield_schedule(plan, args.pose) if args.fixed_cycle is None
+        schedule, repetitions = (run.best_yield_schedule(plan, args.pose, worst_start=args.worst_start)
+                                 if args.fixed_cycle is None
                                  else run.cycle_yield_schedule(plan, args.pose, args.fixed_cycle or None,
                                                                args.worst_start))
     elif args.fixed_cycle is not None:
@@ -445,8 +445,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(best_yields.fixed_cycle; at most STEPS steps, default its best), each step wobbled "
                         "--wobbles-per-step times")
     m.add_argument("--worst-start", action="store_true",
-                   help="with --pose P --fixed-cycle: the best strategy for the worst face a part may start on "
-                        "(best_yields.fixed_cycle's worst_start_front) instead of for the start distribution")
+                   help="with --pose P: the best strategy for the worst face a part may start on "
+                        "(best_yields' worst_start_strategy; with --fixed-cycle, best_yields.fixed_cycle's "
+                        "worst_start_front) instead of for the start distribution")
     m.add_argument("--scan", type=_count("--scan"), metavar="N",
                    help="also replay each step at N tilts across its window (N replays per step): "
                         "where in the window the plan holds on the simulated table")

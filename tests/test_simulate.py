@@ -390,7 +390,17 @@ def test_cli_simulate_replays_a_poses_best_yield_strategy(capsys):
     assert doc["strategy"] == list(entry.actions) and doc["outcome"] == list(entry.faces)
     assert doc["tilts_deg"] == pytest.approx([math.degrees(s.tilt) for s in entry.odds.steps], abs=1e-9)
     assert doc["step_wobbles"] == [s.repetitions for s in entry.odds.steps]
+    # --worst-start: the strategy whose worst start face does best (the L-bracket's pose 2: its
+    # best leaves none that start on face 0 there).
+    two = next(b for b in best_yields(plan).poses if b.pose == 2)
+    assert two.worst_start_actions != two.actions  # (else this proves nothing)
+    assert main(["simulate", str(path), "--model", "dynamic", "--pose", "2", "--worst-start", "--drops", "1",
+                 "--wobbles", "1", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["strategy"] == list(two.worst_start_actions) and doc["outcome"] == list(two.faces)
+    assert doc["tilts_deg"] == pytest.approx([math.degrees(t) for t in two.worst_start_tilts], abs=1e-9)
     for args, said in ((["--pose", str(entry.pose)], "only with --model dynamic"),
+                       (["--model", "dynamic", "--worst-start"], "it needs --pose P"),
                        (["--model", "dynamic", "--pose", "99"], "pose 99 does not exist"),
                        (["--model", "dynamic", "--pose", str(entry.pose), "--scan", "2"], "does not go with --pose")):
         assert main(["simulate", str(path), "--drops", "1", "--wobbles", "1", *args]) == 2
@@ -422,7 +432,7 @@ def test_cli_simulate_replays_a_poses_best_strategy_within_the_fixed_cycle(capsy
     assert doc["strategy"] == list(worst.actions)
     assert doc["tilts_deg"] == pytest.approx([math.degrees(t) for t in worst.tilts], abs=1e-9)
     assert (worst.actions, worst.tilts) != (entry.front[-1].actions, entry.front[-1].tilts)  # (else proves nothing)
-    for args, said in ((["--worst-start"], "it needs --pose P --fixed-cycle"),
+    for args, said in ((["--worst-start"], "it needs --pose P"),
                        (["--fixed-cycle"], "it needs --pose P"),
                        (["--pose", str(entry.pose), "--fixed-cycle", "--wobbles", "3"], "not --wobbles"),
                        (["--pose", "99", "--fixed-cycle"], "pose 99 does not exist"),

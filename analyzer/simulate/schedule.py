@@ -20,6 +20,7 @@ import numpy as np
 from ..analyze import PartPlan
 from ..classes import forward_projection
 from ..errors import AnalyzerError
+from ..probability import StrategyOdds, plan_wobbles
 from ..serialize import judged
 from ..beliefs import BeliefPlanner
 from ..strategy import Planner
@@ -111,13 +112,14 @@ def recommended_schedule(plan: PartPlan) -> Schedule | None:
     return Schedule(plan, entry["strategy"], entry["faces"])
 
 
-def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> tuple:
+def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False, worst_start: bool = False) -> tuple:
     """(schedule, repetitions per step) of pose ``pose``'s best-yield strategy (yields.py),
-    each step at the tilt the search used, promising the pose's faces.  AnalyzerError when
-    the plan has no such strategy: no search was made (a quasi-static plan, whose best
-    yields are not given unless ``any_model``: the validation's; a kernel that could not be
-    made), or no strategy brings the part to the pose more often than it lies there as
-    dropped."""
+    or with ``worst_start`` the strategy whose worst start face does best, each step at the
+    tilt the search used, promising the pose's faces.  AnalyzerError when the plan has no
+    such strategy: no search was made (a quasi-static plan, whose best yields are not given
+    unless ``any_model``: the validation's; a kernel that could not be made; for the worst
+    start face, too many start faces), or no strategy brings the part to the pose more often
+    than it lies there as dropped."""
     best = best_yields(plan, any_model)
     if best is None or (not best.poses and best.note):  # (no search: the note says why)
         raise AnalyzerError("best yields: " + ("the plan has no probabilities" if best is None else best.note))
@@ -127,10 +129,19 @@ def best_yield_schedule(plan: PartPlan, pose: int, any_model: bool = False) -> t
     if entry is None or not entry.actions:
         raise AnalyzerError(f"pose {pose}: no strategy within the feeder's limits brings the part there more often "
                             "than it lies there as dropped; nothing to replay")
-    schedule = Schedule(plan, entry.actions, entry.faces)
-    for i, step in enumerate(entry.odds.steps):
+    actions, odds = entry.actions, entry.odds
+    if worst_start:
+        if entry.worst_start_actions is None:
+            raise AnalyzerError(f"pose {pose}: the worst start face was not searched ({best.worst_note})")
+        actions = entry.worst_start_actions
+        if not actions:
+            raise AnalyzerError(f"pose {pose}: from the worst start face no strategy within the feeder's limits does "
+                                "better than lying as dropped; nothing to replay")
+        odds = plan_wobbles(plan).odds(actions, {(): StrategyOdds(start=plan.probabilities.start, steps=())})
+    schedule = Schedule(plan, actions, entry.faces)
+    for i, step in enumerate(odds.steps):
         schedule = schedule.with_tilt(i, step.tilt)
-    return schedule, tuple(step.repetitions for step in entry.odds.steps)
+    return schedule, tuple(step.repetitions for step in odds.steps)
 
 
 def cycle_yield_schedule(plan: PartPlan, pose: int, steps: int | None = None, worst_start: bool = False) -> tuple:
