@@ -1,23 +1,17 @@
 """A small run of validation/cycle_yields_mujoco.py: one drop of angle_block replayed with
 the one-step strategy of its pose 4's front within a cycle of 2 wobbles a step, the row
 printed beside the model's yield within that cycle (the full table: validation/README.md)."""
-import importlib.util
 import re
-import sys
-from pathlib import Path
 
 import pytest
 
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
+from validation_scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "cycle_yields_mujoco.py"
+pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
 
 
 def test_a_small_replay_prints_the_fronts_row(capsys):
-    spec = importlib.util.spec_from_file_location("cycle_yields_mujoco", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_script("cycle_yields_mujoco")
     from analyzer import PlanParams, analyze_part, cycle_yields
     from analyzer.feeder import Feeder
     from analyzer.meshio import load_mesh
@@ -37,10 +31,7 @@ def test_a_small_replay_prints_the_fronts_row(capsys):
 
 
 def test_replays_from_one_face_include_the_worst_start_front(capsys):
-    spec = importlib.util.spec_from_file_location("cycle_yields_mujoco", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_script("cycle_yields_mujoco")
     from analyzer import PlanParams, analyze_part, cycle_yields
     from analyzer.feeder import Feeder
     from analyzer.meshio import load_mesh

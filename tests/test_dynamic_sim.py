@@ -1,24 +1,18 @@
 """A small run of validation/dynamic_tips.py: in MuJoCo, the tetrahedron resting on its
 smallest face tips where the dynamic model says and ends on the face it predicts.  (The full
 table over the validation parts is the script's; validation/README.md.)"""
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
+from validation_scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "dynamic_tips.py"
+pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
 
 
 @pytest.fixture(scope="module")
 def dt():
-    spec = importlib.util.spec_from_file_location("dynamic_tips", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_script("dynamic_tips")
     return module
 
 

@@ -4,10 +4,7 @@ Housner's rocking block fixes the impact rule; the impact never adds energy; the
 of a box (no corner pivot possible by symmetry) ends where the dynamic model's edge rotations
 end it; a part below its tipping tilt stays.  No simulator needed.
 """
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,15 +17,12 @@ from analyzer.angles import transition_angles
 from analyzer.hull import hull_faces
 from analyzer.sweep import directions
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "event_tips.py"
+from validation_scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def ev():
-    spec = importlib.util.spec_from_file_location("event_tips", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_script("event_tips")
     return module
 
 

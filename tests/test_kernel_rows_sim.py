@@ -1,26 +1,20 @@
 """validation/kernel_rows_mujoco.py: a row's cells against hand-worked counts, and a run of
 one wobble whose row prints the dynamic model's own kernel beside MuJoCo's count (the full
 table: validation/README.md)."""
-import importlib.util
 import math
 import re
-import sys
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "kernel_rows_mujoco.py"
+from validation_scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def script():
     pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
-    spec = importlib.util.spec_from_file_location("kernel_rows_mujoco", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_script("kernel_rows_mujoco")
     return module
 
 

@@ -1,10 +1,7 @@
 """Small versions of validation/sim_trust.py: the checks the package's MuJoCo settings
 (analyzer.simulate.mujoco_model.SETTINGS) were chosen by.  A few seconds each."""
-import importlib.util
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,15 +10,12 @@ from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable
 from analyzer.simulate.orientation import resting_rotation
 from analyzer.simulate.wobble import Wobble
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "sim_trust.py"
+from validation_scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def trust():
-    spec = importlib.util.spec_from_file_location("sim_trust", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
+    module = load_script("sim_trust")
     return module
 
 

@@ -5,23 +5,17 @@ Skips when MuJoCo is not installed (``pip install mujoco``, the ``sim`` extra). 
 8-step bisection over [0, 89] deg (0.35 deg resolution) resolves the 2.9 deg gap between
 the two models across AC; a few seconds on one core.
 """
-import importlib.util
-import sys
-from pathlib import Path
 
 import pytest
 
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
+from validation_scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parent.parent / "validation" / "tipping_mujoco.py"
+pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install mujoco): simulator check skipped")
 
 
 @pytest.fixture(scope="module")
 def tm():
-    spec = importlib.util.spec_from_file_location("tipping_mujoco", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
+    module = load_script("tipping_mujoco")
     return module
 
 
