@@ -6,9 +6,10 @@
 2. The hard case for the exact search: a near-sphere of ~500 hull faces, ~250 resting.
 3. Files: generated ones of 10k-200k triangles, two hull-heavy ones with few triangles
    (a 1,280-face sphere, a 2,000-face polytope) and every mesh of tests/meshes:
-   analyze_part(path) against trimesh.load + convex_hull (the floor) and against
-   trimesh.load + trimesh.poses.compute_stable_poses (the peer, in a subprocess under a
-   time cap), plus what writing the JSON document costs.
+   analyze_part(path) against trimesh.load + convex_hull (the floor, timed in turn with it)
+   and against trimesh.load + trimesh.poses.compute_stable_poses (the peer, in a subprocess
+   under a time cap, timed in turn with analyze_part there), plus what writing the JSON
+   document costs.
 4. Scale (issue 11.15): a 37,000-face hull, icosphere(7) and a 2-million-triangle capsule,
    each planned in its own process: wall and CPU seconds, peak memory (the process's
    maximum resident set) and the size of its JSON document.
@@ -188,10 +189,18 @@ def hard_case(cap: float) -> None:
         print(f"from 20 given resting faces: {float(secs):.2f} s, {n_out} outcomes, exact={ex}, longest={longest}")
 
 
-def run_capped(code: str, cap: float) -> str | None:
-    """stdout of ``python -c code``, or None past ``cap`` seconds."""
+#: One BLAS thread in the peer's process, as analyze_part uses: an idle BLAS thread spins for a
+#: while after the peer's matrix products, and its CPU time fell on the next analyze_part timed
+#: (angle_block: 23 ms there against 13 ms with one thread).
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def run_capped(code: str, cap: float, env: dict | None = None) -> str | None:
+    """stdout of ``python -c code`` (``env``: variables added to the environment), or None
+    past ``cap`` seconds."""
     try:
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=cap)
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=cap,
+                              env=None if env is None else {**os.environ, **env})
     except subprocess.TimeoutExpired:
         return None
     if done.returncode:
@@ -233,10 +242,32 @@ def generated_meshes(folder: Path, quick: bool) -> list[Path]:
     return paths
 
 
-PEER = ("import sys,time,warnings,trimesh; warnings.filterwarnings('ignore'); b=1e9\n"
-        "for _ in range(RUNS):\n t=time.process_time(); m=trimesh.load(sys.argv[1], force='mesh');"
-        " trimesh.poses.compute_stable_poses(m); b=min(b, time.process_time()-t)\n"
-        "print(b)")
+#: ``analyze_part(path)`` and the peer in one process, in turn (the best of each): a ratio of
+#: CPU times taken minutes apart on a shared machine moved by half between runs.
+PEER = """
+import sys, time, warnings, trimesh
+warnings.filterwarnings("ignore")
+sys.path.insert(0, {here!r})
+from analyzer import analyze_part
+path, ours, peer = {path!r}, 1e9, 1e9
+for _ in range({runs}):
+    t = time.process_time(); analyze_part(path); ours = min(ours, time.process_time() - t)
+    t = time.process_time(); trimesh.poses.compute_stable_poses(trimesh.load(path, force="mesh"))
+    peer = min(peer, time.process_time() - t)
+print(ours, peer)
+"""
+
+
+def in_turn(runs: int, *fns) -> list:
+    """The best CPU seconds of each of ``fns``, called in turn ``runs`` times (so that a
+    slower spell of a shared machine falls on all of them), and the last results."""
+    best, out = [float("inf")] * len(fns), [None] * len(fns)
+    for _ in range(runs):
+        for i, fn in enumerate(fns):
+            t = time.process_time()
+            out[i] = fn()
+            best[i] = min(best[i], time.process_time() - t)
+    return best + out
 
 
 
@@ -244,35 +275,39 @@ def files(paths, repeat: int, cap: float, hull_heavy=()) -> None:
     print("\n## 3. Files: analyze_part(path) vs trimesh.load + convex_hull (floor) and vs load + "
           f"compute_stable_poses (peer, cap {cap:.0f} s); CPU seconds, best of {repeat} (small files more)")
     print(f"{'file':24s} {'tri':>7s} {'n':>5s} {'floor s':>8s} {'ours s':>8s} {'ratio':>6s} {'<=2':>4s} "
-          f"{'peer s':>8s} {'faster':>6s} {'json s':>7s} {'json MB':>7s}")
+          f"{'peer s':>8s} {'ours s':>8s} {'faster':>6s} {'json s':>7s} {'json MB':>7s}")
     for path in paths:
         tri = len(trimesh.load(str(path), force="mesh").faces)
         runs = max(repeat, 15) if tri < 50_000 else repeat  # small files are cheap to repeat
         try:
-            floor, _ = best_of(runs, lambda: trimesh.load(str(path), force="mesh").convex_hull)
+            trimesh.load(str(path), force="mesh").convex_hull
         except Exception as exc:  # e.g. a file trimesh reads as an empty scene
             print(f"{path.name:24s} {tri:7d} trimesh.load + convex_hull failed: {type(exc).__name__}: {exc}")
             continue
         try:
-            ours, plan = best_of(runs, lambda: analyze_part(path))
+            floor, ours, _, plan = in_turn(runs, lambda: trimesh.load(str(path), force="mesh").convex_hull,
+                                           lambda: analyze_part(path))
         except Exception as exc:  # a bad shared mesh is reported, not fatal
             print(f"{path.name:24s} {tri:7d} analysis failed: {type(exc).__name__}: {exc}")
             continue
         t_json, text = best_of(1, lambda: dumps(plan_to_dict(plan, part=path.stem)))
-        out = run_capped(PEER.replace("sys.argv[1]", repr(str(path))).replace("RUNS", str(min(runs, 5))), cap)
+        here = str(Path(__file__).resolve().parent.parent)
+        out = run_capped(PEER.format(here=here, path=str(path), runs=min(runs, 5)), cap, ONE_THREAD)
         if out is None:
-            peer_s, faster = f"DNF>{cap:.0f}", "yes"
+            peer_s, there, faster = f"DNF>{cap:.0f}", "-", "yes"
         elif out.startswith("error"):
-            peer_s, faster = "error", "-"
-        else:
-            peer_s, faster = f"{float(out):8.4f}", f"{float(out) / ours:5.2f}x" if ours < float(out) else "NO"
+            peer_s, there, faster = "error", "-", "-"
+        else:  # (the ratio of the two measured in turn in that process)
+            mine, peer = (float(x) for x in out.split())
+            peer_s, there, faster = f"{peer:8.4f}", f"{mine:8.4f}", f"{peer / mine:5.2f}x" if mine < peer else "NO"
         ratio = ours / floor
         in_range = 10_000 <= tri <= 200_000 or path in hull_heavy
         print(f"{path.name:24s} {tri:7d} {plan.faces.n:5d} {floor:8.4f} {ours:8.4f} {ratio:6.2f} "
-              f"{yes(ratio <= 2.0) if in_range else '-':>4s} {peer_s:>8s} {faster:>6s} {t_json:7.3f} "
+              f"{yes(ratio <= 2.0) if in_range else '-':>4s} {peer_s:>8s} {there:>8s} {faster:>6s} {t_json:7.3f} "
               f"{len(text) / 1e6:7.2f}", flush=True)
-    print("ratio target (<= 2.0) applies to 10k-200k triangles and the two hull-heavy files; "
-          "'faster' = how many times analyze_part is below the peer")
+    print("ratio target (<= 2.0) applies to 10k-200k triangles and the two hull-heavy files; the floor and "
+          "ours are timed in turn; the peer and the second 'ours s' are timed in turn in the peer's process, "
+          "one BLAS thread; 'faster' = how many times analyze_part is below the peer there")
 
 
 SCALE = {
