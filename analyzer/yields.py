@@ -181,11 +181,10 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
             fields = {}
             if worst_ties is not None:
                 # The strategy above, or the planner's, wherever it does as well from the worst face.
-                best_worst = pick(worst_ties)
-                top = worst(best_worst, faces)[1]
-                best_worst = next((a for a in (actions, own) if a is not None and worst(a, faces)[1] >= top - TOL),
-                                  best_worst)
-                w_face, w_least = worst(best_worst, faces)
+                found_worst = pick(worst_ties)
+                tried = {a: worst(a, faces) for a in (actions, own, found_worst) if a is not None}
+                best_worst = next(a for a in tried if tried[a][1] >= tried[found_worst][1] - TOL)
+                w_face, w_least = tried[best_worst]
                 fields = dict(worst_start_actions=best_worst, worst_start_face=w_face, worst_start_settled=w_least,
                               worst_start_tilts=tuple(wobbling.chosen[k] for k in best_worst),
                               worst_start_proven=worst_proven)
