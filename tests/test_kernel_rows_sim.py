@@ -4,6 +4,7 @@ table: validation/README.md)."""
 import math
 import re
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -51,3 +52,15 @@ def test_one_wobble_prints_the_models_row_beside_it(script, capsys):
     assert {j for j, p in enumerate(row) if p > script.SHOWN} <= set(shown)
     assert all(abs(shown[j] - row[j]) <= 5e-4 for j in shown)
     assert cells[1] == "1" and cells[3] in ("0", "1")
+
+
+def test_a_mesh_file_at_its_plans_first_tilt(script, capsys):
+    from analyzer import PlanParams, analyze_part
+    from analyzer.simulate.schedule import recommended_schedule
+
+    path = Path(__file__).resolve().parent.parent / "catalogs" / "demo" / "brackets" / "l_bracket.stl"
+    assert script.main(["--part", str(path), "--faces", "0", "--n", "1"]) == 0
+    out = capsys.readouterr().out
+    tilt = math.degrees(recommended_schedule(analyze_part(path, params=PlanParams(model="dynamic"))).steps[0].tilt)
+    assert out.startswith(f"l_bracket, one wobble at {tilt:.2f}°, ramps 20 s")
+    assert len([line for line in out.splitlines() if line.startswith("| 0 | 1 |")]) == 1

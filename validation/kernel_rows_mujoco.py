@@ -6,14 +6,16 @@ face it runs N single wobbles at one tilt in ``analyzer.simulate``'s scene, at t
 dynamic-model plan is replayed at (``plan_settings``: 20 s at 1 m). Each wobble starts afresh:
 the part is placed on the face (a random yaw), settles, and is wobbled once in a random
 downhill direction. The face it ends on is counted and compared with the row of
-``analyzer.wobble_kernel`` for the part planned with ``--model dynamic``.
+``analyzer.wobble_kernel`` for the part planned with ``--model dynamic``. The tilt defaults to
+the first step of the plan's recommended strategy.
 
     python validation/kernel_rows_mujoco.py --part C --tilt 33.32 --faces 0,5,1,3 [--n 60] [--seed 7]
+    python validation/kernel_rows_mujoco.py --part catalogs/demo/brackets/l_bracket.stl --faces 0,1
 
 About 0.8 s of CPU per wobble. z is (simulated - model) / the binomial standard error (floored
 at half a count where the model says 0); TV is the total variation distance of the row. The
-parts are validation/replay_plans.py's random polytopes A, B and C. Results are in
-validation/README.md.
+part is one of validation/replay_plans.py's random polytopes A, B and C, or a mesh file.
+Results are in validation/README.md.
 """
 from __future__ import annotations
 
@@ -30,11 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from replay_plans import POLYTOPES  # noqa: E402
 
 from analyzer import PlanParams, analyze_part, wobble_kernel  # noqa: E402
+from analyzer.meshio import load_mesh  # noqa: E402
 from analyzer.shapes import convex_mesh, random_polytope  # noqa: E402
 from analyzer.simulate.body import rigid_part  # noqa: E402
 from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable  # noqa: E402
 from analyzer.simulate.orientation import face_tolerances, resting_face, resting_rotation  # noqa: E402
 from analyzer.simulate.run import plan_settings  # noqa: E402
+from analyzer.simulate.schedule import recommended_schedule  # noqa: E402
 from analyzer.simulate.wobble import Wobble  # noqa: E402
 
 #: Model probabilities below this are left out of a row's table unless MuJoCo reaches the face.
@@ -59,27 +63,35 @@ def row_text(face: int, counts: Counter, n: int, model: np.ndarray) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", default="C", choices=sorted(POLYTOPES), help="random polytope (default C)")
-    ap.add_argument("--tilt", type=float, required=True, help="the wobble's tilt, degrees")
+    ap.add_argument("--part", default="C", help="random polytope A, B or C (default C), or a mesh file")
+    ap.add_argument("--tilt", type=float, help="the wobble's tilt, degrees (default the plan's first step's)")
     ap.add_argument("--faces", required=True, help="start faces, comma-separated")
     ap.add_argument("--n", type=int, default=60, help="wobbles per start face (default 60)")
     ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args(argv)
-    seed, points = POLYTOPES[args.part]
-    mesh = convex_mesh(random_polytope(np.random.default_rng(seed), points))
+    if args.part in POLYTOPES:
+        seed, points = POLYTOPES[args.part]
+        mesh, name = convex_mesh(random_polytope(np.random.default_rng(seed), points)), f"polytope {args.part}"
+    else:
+        mesh, name = load_mesh(args.part), Path(args.part).stem
     plan = analyze_part(mesh, params=PlanParams(model="dynamic"))
+    if args.tilt is None:
+        schedule = recommended_schedule(plan)
+        if schedule is None:
+            raise SystemExit(f"{name}: no recommended strategy; give --tilt")
+        args.tilt = math.degrees(schedule.steps[0].tilt)
     settings = plan_settings(plan, SETTINGS)
     table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
     faces = plan.faces
     tol = face_tolerances(faces.normals, faces.edges, settings.face_tol)
     kernel = wobble_kernel(plan, args.tilt)
     tilt = math.radians(args.tilt)
-    print(f"polytope {args.part}, one wobble at {args.tilt:.2f}°, ramps {settings.ramp_s:g} s, seed {args.seed}\n")
+    print(f"{name}, one wobble at {args.tilt:.2f}°, ramps {settings.ramp_s:g} s, seed {args.seed}\n")
     print("| start face | wobbles | end face: MuJoCo / the model (z) | no face at rest | TV |")
     print("|---|---|---|---|---|")
     for face in (int(f) for f in args.faces.split(",")):
         if not plan.transitions.stable[face]:
-            raise SystemExit(f"face {face} is not a resting face of polytope {args.part}")
+            raise SystemExit(f"face {face} is not a resting face of {name}")
         rng = np.random.default_rng([args.seed, face])
         counts: Counter = Counter()
         t0 = time.process_time()
