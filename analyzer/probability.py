@@ -173,11 +173,6 @@ class Wobbling:
         self._make(tilts)
         return {t: self.made[t][2] for t in tilts}
 
-    def chains_together(self, tilts) -> dict:
-        """{tilt: chain} at ``tilts`` as no earlier question changes them (the search within
-        a fixed cycle, yields.py): the closed-form kernels depend on their tilt alone."""
-        return self.candidate_chains(tilts)
-
     def kernel(self, tilt: float):
         """The kernel at ``tilt`` (one already made: ``_make``), dense or CSR."""
         m, p, chain = self.made[tilt]
@@ -188,8 +183,13 @@ class Wobbling:
 
     def chain_at(self, tilt: float) -> markov.Chain:
         """The chain among the stable faces of the wobble at ``tilt`` (made if not yet)."""
-        self._make([tilt])
-        return self.made[tilt][2]
+        return self.chains_at([tilt])[tilt]
+
+    def chains_at(self, tilts) -> dict:
+        """{tilt: chain} at ``tilts``, those not made yet made in one pass (the dynamic
+        model's sweep then refines their directions together)."""
+        self._make(tilts)
+        return {t: self.made[t][2] for t in tilts}
 
     def choose_tilts(self, spectrum: Spectrum, hierarchy, actions) -> dict:
         """{action: tilt} for ``actions``, by ``tilts``' rule (one tilt per action, whoever
@@ -319,10 +319,9 @@ class DynamicWobbling(Wobbling):
         self._setup(faces, transitions, com, feeder)
         self.part, self.samples = part, samples
         # self.made: tilt -> ((faces, share) rolling away, kernel, its chain); self.rough:
-        # the same at the candidate tilts, coarser (``candidate_chains``); self.together:
-        # sorted tilts -> {tilt: chain} made in one pass (``chains_together``).
+        # the same at the candidate tilts, coarser (``candidate_chains``).  A kernel depends
+        # on its tilt alone, not on the tilts made with it (``sweep.wobble_kernels``).
         self.rough: dict = {}
-        self.together: dict = {}
 
     def _make(self, tilts) -> None:
         self.made.update(self._kernels(sorted(set(tilts) - set(self.made)), KERNEL_PSI_TOL))
@@ -333,16 +332,6 @@ class DynamicWobbling(Wobbling):
         cost; the chosen tilt's kernel is then made in full)."""
         self.rough.update(self._kernels(sorted(set(tilts) - set(self.rough)), CHOICE_PSI_TOL))
         return {t: self.rough[t][2] for t in tilts}
-
-    def chains_together(self, tilts) -> dict:
-        """{tilt: chain} at ``tilts``, to ``CHOICE_PSI_TOL``, made in one pass of their own:
-        the sweep refines its directions for every tilt of a pass at once, so a kernel
-        depends on the tilts made with it (up to 2.8e-4 an entry on polytope C), and a plan
-        from the cache, whose tilts are chosen in other passes, must get the same answer."""
-        key = tuple(sorted(set(tilts)))
-        if key not in self.together:
-            self.together[key] = {t: made[2] for t, made in self._kernels(list(key), CHOICE_PSI_TOL).items()}
-        return self.together[key]
 
     def _kernels(self, new: list, tol: float) -> dict:
         """{tilt: ((faces, share) rolling away, kernel, its chain)} at the tilts ``new``."""

@@ -162,7 +162,7 @@ def sample_wobbles(part: RigidPart, resting) -> Samples:
         return Samples(face=none, psi=none * 0.0, sig=none.astype(np.uint64), stage_of=none,
                        stage_phi=none * 0.0, stage_final=none, away_row=none, away_face=none)
     samples = simulate(part, np.concatenate(faces), np.concatenate(psis), bases)
-    return _refine(part, samples, bases, lambda s: s.sig[None], PSI_TOL, REFINE)
+    return _refine(part, samples, bases, lambda s: s.sig[None], PSI_TOL, REFINE)[0]
 
 
 def wobble_table(part: RigidPart, resting, samples: Samples | None = None) -> WobbleTable:
@@ -215,16 +215,18 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts, tol: float = KERNEL
         return [(none, none, none * 0.0, none * 0.0) for _ in tilts]
     resting = np.unique(samples.face)
     bases = {f: directions(part, f)[0] for f in resting.tolist()}
-    samples = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), tol, KERNEL_REFINE)
-    order = np.lexsort((samples.psi, samples.face))
-    f, psi = samples.face[order], samples.psi[order]
-    nxt = _next_in_face(f)
-    gap = np.mod(psi[nxt] - psi, 2 * np.pi)
-    total = np.bincount(f, gap, part.n)
+    samples, serves = _refine(part, samples, bases, lambda s: outcomes_at(s, tilts), tol, KERNEL_REFINE)
     on = np.isin(samples.away_face, resting)
     loop_row, loop_face = samples.away_row[on], samples.away_face[on]
     out = []
-    for row in stages_at(samples, tilts)[:, order]:
+    for row, mine in zip(stages_at(samples, tilts), serves):
+        # Each tilt's kernel from its own samples: the same whatever tilts are made with it.
+        mine = np.flatnonzero(mine)
+        order = mine[np.lexsort((samples.psi[mine], samples.face[mine]))]
+        f, psi, row = samples.face[order], samples.psi[order], row[order]
+        nxt = _next_in_face(f)
+        gap = np.mod(psi[nxt] - psi, 2 * np.pi)
+        total = np.bincount(f, gap, part.n)
         # The arc from each direction to the next goes to its outcome, or half to each.
         o = samples.stage_final[row]
         same = o == o[nxt]
@@ -253,36 +255,46 @@ def wobble_kernels(part: RigidPart, samples: Samples, tilts, tol: float = KERNEL
     return out
 
 
-def _refine(part: RigidPart, samples: Samples, bases: dict, labels, tol: float, per_round: int) -> Samples:
+def _refine(part: RigidPart, samples: Samples, bases: dict, labels, tol: float, per_round: int) -> tuple:
     """More samples until neighbouring directions of one face whose ``labels`` (a function
-    of the samples giving (rows, samples) values) differ in any row are at most ``tol``
+    of the samples giving (rows, samples) values) differ in a row are at most ``tol``
     apart: ``per_round`` evenly spaced new directions between each such pair a round.
-    Only the open pairs are carried from round to round (the others never open again);
-    the new directions are those a re-sort of every sample would give, in the same order."""
+    Returns (samples, serves): ``serves`` (rows, samples) tells which rows' refinement each
+    sample belongs to.  The samples given serve every row; a new one, the rows its pair was
+    split for.  A pair is split for a row while that row's labels differ across it, and
+    its parts only for the rows it was split for.  So each row's samples are exactly those
+    its refinement alone would make: what is read off one row does not depend on the other
+    rows refined with it (a kernel on the tilts made with it).  Only the open pairs are
+    carried from round to round (the others never open again); the new directions are those
+    a re-sort of every sample would give, in the same order."""
     order = np.lexsort((samples.psi, samples.face))
     f, psi, lab = samples.face[order], samples.psi[order], labels(samples)[:, order]
     nxt = _next_in_face(f)
-    open_ = np.any(lab != lab[:, nxt], axis=0) & (np.mod(psi[nxt] - psi, 2 * np.pi) > tol)
-    # Each open pair: its face, both ends' directions (as stored) and labels.
+    split = (lab != lab[:, nxt]) & (np.mod(psi[nxt] - psi, 2 * np.pi) > tol)
+    open_ = split.any(axis=0)
+    # Each open pair: its face, both ends' directions (as stored) and labels, and the rows
+    # it is split for.
     face, lo, hi = f[open_], psi[open_], psi[nxt][open_]
-    left, right = lab[:, open_], lab[:, nxt[open_]]
+    left, right, split = lab[:, open_], lab[:, nxt[open_]], split[:, open_]
     frac = np.arange(1, per_round + 1) / (per_round + 1)
-    batches = [samples]
+    batches, serves = [samples], [np.ones((len(lab), len(samples.face)), dtype=bool)]
     while len(face):
         gap = np.mod(hi - lo, 2 * np.pi)
         mid = np.mod((lo[:, None] + gap[:, None] * frac) + np.pi, 2 * np.pi) - np.pi
         more = simulate(part, np.repeat(face, per_round), mid.ravel(), bases)
         batches.append(more)
+        serves.append(np.repeat(split, per_round, axis=1))
         new = labels(more).reshape(len(left), len(face), per_round)
         ends = np.concatenate([lo[:, None], mid, hi[:, None]], axis=1)
         labs = np.concatenate([left[:, :, None], new, right[:, :, None]], axis=2)
         a, b, la, lb = ends[:, :-1], ends[:, 1:], labs[:, :, :-1], labs[:, :, 1:]
-        keep = np.any(la != lb, axis=0) & (np.mod(b - a, 2 * np.pi) > tol)
+        split = split[:, :, None] & (la != lb) & (np.mod(b - a, 2 * np.pi) > tol)
+        keep = split.any(axis=0)
         face = np.repeat(face[:, None], per_round + 1, axis=1)[keep]
-        lo, hi, left, right = a[keep], b[keep], la[:, keep], lb[:, keep]
+        lo, hi, left, right, split = a[keep], b[keep], la[:, keep], lb[:, keep], split[:, keep]
         by = np.lexsort((lo, face))  # the order a sort of every sample gives them
-        face, lo, hi, left, right = face[by], lo[by], hi[by], left[:, by], right[:, by]
-    return _concat(batches)
+        face, lo, hi, left, right, split = face[by], lo[by], hi[by], left[:, by], right[:, by], split[:, by]
+    return _concat(batches), np.concatenate(serves, axis=1)
 
 
 def _next_in_face(f: np.ndarray) -> np.ndarray:

@@ -133,8 +133,9 @@ def search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarray, fe
     wobbling.choose_tilts(spectrum, hierarchy, performable + [k for s in mine.values() for k in s.actions])
     q, cap = feeder.settle_probability, feeder.max_repetitions
     chains = {}
+    made = wobbling.chains_at([wobbling.chosen[k] for k in performable])  # (in one pass)
     for k in performable:
-        chain = wobbling.chain_at(wobbling.chosen[k])
+        chain = made[wobbling.chosen[k]]
         reps = chain.worst_repetitions(q, cap=cap + 1)
         if reps is not None and reps <= cap:
             chains[k] = chain
@@ -238,7 +239,7 @@ class CycleYield:
                     where that search was not made (``CycleYields.worst_note``).
     worst_proven:   that search finished.
     forced, proven: as ``BestYield``'s.  Every yield is that of the kernels searched
-                    (``Wobbling.chains_together``: the dynamic model makes them to
+                    (``Wobbling.candidate_chains``: the dynamic model makes them to
                     ``sweep.CHOICE_PSI_TOL``, within 5e-5 of its full kernels' on the parts
                     measured, docs/theory.md).
     """
@@ -311,8 +312,8 @@ def cycle_search(wobbling: Wobbling, spectrum, hierarchy, poses, start: np.ndarr
         tilts = sorted(set(cands) | {own}, key=lambda t: (abs(t - own), t)) if len(cands) > 1 else [own]
         steps += [(k, t) for t in tilts]
     # (With the planner's tilts, whichever actions it uses: its strategy is evaluated too.)
-    rough = wobbling.chains_together({t for _, t in steps} | {wobbling.chosen[k] for s in mine.values()
-                                                               for k in s.actions})
+    rough = wobbling.candidate_chains({t for _, t in steps} | {wobbling.chosen[k] for s in mine.values()
+                                                                for k in s.actions})
     moves = [(lambda d, c=rough[t]: c.after(d, budget), lambda v, c=rough[t]: c.values_after(v, budget))
              for _, t in steps]
     wanted = _wanted(poses, target)

@@ -7,8 +7,8 @@ it was: the target is at most 0.5), with the block's own split (drop model, wobb
 Markov chains, kernel check), and what the best yields' search (``yields.best_yields``, not
 part of analyze_part: the tilts of every performable action and the search; the document
 makes it for dynamic-model plans only) costs after it on the same plan, and then the search
-within a fixed cycle (``yields.cycle_yields``: the candidate tilts' kernels in a pass of
-their own, their powers and the search; the document makes it after the best yields).  Times
+within a fixed cycle (``yields.cycle_yields``: the candidate tilts' kernels not made yet,
+their powers and the search; the document makes it after the best yields).  Times
 are CPU seconds of this process.
 
     python benchmarks/bench_probabilities.py [--quick] [--repeat N]

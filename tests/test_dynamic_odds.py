@@ -230,8 +230,10 @@ def probability_kernel(plan, tilt):
 
 def test_refinement_carries_only_the_open_pairs_and_finds_what_a_full_re_sort_finds():
     """``sweep._refine`` keeps only the pairs of directions still open from round to round;
-    the reference below re-sorts every sample each round (the sweep as first written): the
-    same samples, bit for bit, in the same order, for signatures and for outcomes."""
+    the reference below re-sorts every sample each round (the sweep as first written): for
+    one row of labels (signatures) the same samples, bit for bit, in the same order; for
+    several (the outcomes at two tilts), the samples it says serve a row are those the
+    reference makes for that row's labels alone, and it makes no others."""
     from analyzer import sweep
 
     def full_re_sort(part, samples, bases, labels, tol, per_round):
@@ -259,11 +261,25 @@ def test_refinement_carries_only_the_open_pairs_and_finds_what_a_full_re_sort_fi
         cases = [(lambda s: s.sig[None], sweep.PSI_TOL, sweep.REFINE),
                  (lambda s: sweep.outcomes_at(s, [0.5, 0.8]), sweep.KERNEL_PSI_TOL, sweep.KERNEL_REFINE)]
         for labels, tol, per_round in cases:
-            got = sweep._refine(part, start, bases, labels, tol, per_round)
-            want = full_re_sort(part, start, bases, labels, tol, per_round)
-            assert len(got.face) > len(start.face)
-            for name in got.__dataclass_fields__:
-                assert np.array_equal(getattr(got, name), getattr(want, name)), name
+            got, serves = sweep._refine(part, start, bases, labels, tol, per_round)
+            assert len(got.face) > len(start.face) and serves.any(axis=0).all()
+            rows = len(labels(start))
+            if rows == 1:
+                want = full_re_sort(part, start, bases, labels, tol, per_round)
+                for name in got.__dataclass_fields__:
+                    assert np.array_equal(getattr(got, name), getattr(want, name)), name
+                continue
+            each = []
+            for r in range(rows):
+                alone = full_re_sort(part, start, bases, lambda s, r=r: labels(s)[r:r + 1], tol, per_round)
+                mine = np.lexsort((got.psi[serves[r]], got.face[serves[r]]))
+                theirs = np.lexsort((alone.psi, alone.face))
+                assert np.array_equal(got.face[serves[r]][mine], alone.face[theirs])
+                assert np.array_equal(got.psi[serves[r]][mine], alone.psi[theirs])
+                each.append(np.column_stack([alone.face, alone.psi]))
+            union = np.unique(np.concatenate(each), axis=0)
+            assert np.array_equal(np.unique(np.column_stack([got.face, got.psi]), axis=0), union)
+            assert not serves.all()  # (the rows' refinements differ: else this proves nothing)
 
 
 def convex_hull_of(points):
@@ -388,3 +404,21 @@ def test_dynamic_kernels_that_fail_leave_the_plan_without_odds(monkeypatch):
     plan = analyze_part(random_polytope(np.random.default_rng(22), 10), params=DYNAMIC)
     assert plan.probabilities is None and plan.outcomes
     assert any("no drop or wobble probabilities: test: no kernel" in w for w in plan.warnings)
+
+
+def test_a_kernel_is_the_same_made_alone_or_with_other_tilts():
+    """``sweep.wobble_kernels`` refines every tilt of a call at once, but reads each tilt's
+    kernel off its own refinement only: the kernels of one call with several tilts are those
+    of one call per tilt, bit for bit (before, one of polytope C's moved by 2e-4 with the tilts
+    made beside it, and a cached plan's document could differ from a fresh one's)."""
+    from analyzer import sweep
+
+    faces, part, com = rigid(convex_hull_of(random_polytope(np.random.default_rng(38), 16)))
+    resting = np.flatnonzero(transition_angles(faces, com).stable)
+    samples = sweep.sample_wobbles(part, resting)
+    tilts = np.radians([12.0, 27.5, 33.32, 48.0, 69.24])
+    together = sweep.wobble_kernels(part, samples, tilts)
+    for tilt, got in zip(tilts, together):
+        (alone,) = sweep.wobble_kernels(part, samples, [tilt])
+        for a, b in zip(got, alone):
+            assert np.array_equal(a, b)

@@ -321,7 +321,7 @@ def test_document_fields_and_text():
                          ids=lambda p: p.stem)
 def test_document_is_the_same_from_a_plan_without_its_wobbles(path):
     # A plan from the cache has no kept wobbles: they are made afresh, with the same tilts
-    # (and the fixed cycle's kernels in a pass of their own, whatever was made before).
+    # (a kernel the same whatever was made before it or with it).
     plan = analyze_part(path, params=PlanParams(model="dynamic"))
     again = pickle.loads(pickle.dumps(plan))
     assert json.dumps(plan_to_dict(plan, "p")["best_yields"]) == json.dumps(plan_to_dict(again, "p")["best_yields"])
