@@ -170,8 +170,7 @@ class Wobbling:
 
     def candidate_chains(self, tilts) -> dict:
         """{tilt: chain} at the candidate tilts ``_choose`` weighs: the kernels' own."""
-        self._make(tilts)
-        return {t: self.made[t][2] for t in tilts}
+        return self.chains_at(tilts)
 
     def kernel(self, tilt: float):
         """The kernel at ``tilt`` (one already made: ``_make``), dense or CSR."""
