@@ -193,8 +193,9 @@ def test_where_the_wobble_physics_and_the_plan_part_ways_the_page_and_plan_say_s
 
 def test_the_best_yields_within_the_fixed_cycle_on_the_page():
     """A dynamic plan's page: the poses table's column of the best yield within the
-    feeder's wobbles a step (the last front entry, the drop share where none), and the
-    block of fronts (text.cycle_yield_lines, checked in tests/test_cycle_yields.py)."""
+    feeder's wobbles a step (the last front entry, the drop share where none), each best
+    yield's from the worst start face (settled and within the cycle), and the block of
+    fronts (text.cycle_yield_lines, checked in tests/test_cycle_yields.py)."""
     from analyzer import PlanParams
 
     plan = analyze_part(MESHES_DIR / "angle_block.STL", params=PlanParams(model="dynamic"),
@@ -204,7 +205,11 @@ def test_the_best_yields_within_the_fixed_cycle_on_the_page():
     tree = page(doc)
     table = tree.find(".//*[@id='poses']")
     heads = [" ".join("".join(th.itertext()).split()) for th in table.iter(f"{NS}th")]
-    assert heads[-2:] == ["within 6 wobbles a step", "… from the worst start face"]
+    assert heads[-4:] == ["best yield (this feeder)", "… from the worst start face", "within 6 wobbles a step",
+                          "… from the worst start face"]
+    # Settled, from the worst start face: the worst_start_strategy's yield, a dash if not listed.
+    settled = {p["pose"]: p["worst_start_strategy"]["settled_yield"] for p in doc["best_yields"]["poses"]}
+    assert any(settled[p["pose"]] > p["worst_start"]["settled_yield"] + 0.1 for p in doc["best_yields"]["poses"])
     cycle = doc["best_yields"]["fixed_cycle"]
     fronts = {p["pose"]: p["front"] for p in cycle["poses"]}
     # From the worst start face: the worst-start front's last entry, lying as dropped where
@@ -219,6 +224,7 @@ def test_the_best_yields_within_the_fixed_cycle_on_the_page():
         want = fronts[pose][-1]["yield"] if fronts.get(pose) else drops[pose]
         assert cells[-2] == pct(want), pose
         assert cells[-1] == (pct(worst[pose]) if pose in worst else "—"), pose
+        assert cells[-3] == (pct(settled[pose]) if pose in settled else "—"), pose
     assert any(fronts.values()) and any(p["worst_start_front"] for p in cycle["poses"])
     block = text_of(tree, "cycle-yields")
     assert block.startswith("Best yields within 6 wobbles a step")

@@ -168,13 +168,16 @@ def _poses(view: PartView) -> list:
     """The part's poses (poses.py: its resting faces up to its symmetry) for the page's
     first table: faces, whether a strategy can force it, whether the recommended one ends in it,
     its best yield and its best within the fixed cycle (yields.py; the drop share where lying
-    as dropped does best), and that from the worst start face (``worst_start_best``; a dash
-    for a pose the cycle's search does not list)."""
+    as dropped does best), and each from the worst start face (settled: the
+    ``worst_start_strategy``'s; within the cycle: ``worst_start_best``; a dash for a pose the
+    search does not list)."""
     forced = {o["pose"]: o for o in view.doc.get("orientable_poses", [])}
     ends = set((view.best or {}).get("poses") or [])
     best = view.doc.get("best_yields")
     # (No search made, its note says why: no column.)
     listed = {b["pose"]: b for b in best["poses"]} if best is not None and (best["poses"] or not best["note"]) else None
+    settled_worst = {p: b["worst_start_strategy"]["settled_yield"] for p, b in listed.items()
+                     if b.get("worst_start_strategy") is not None} if listed is not None else None
     cycle = (best or {}).get("fixed_cycle")
     within = {b["pose"]: b["front"][-1]["yield"] for b in cycle["poses"] if b["front"]} \
         if cycle is not None and (cycle["poses"] or not cycle["note"]) else None
@@ -185,6 +188,7 @@ def _poses(view: PartView) -> list:
              "tilts": _tilts(forced[p["id"]]) if p["id"] in forced else "", "ends": p["id"] in ends,
              "best": None if listed is None else listed[p["id"]]["settled_yield"] if p["id"] in listed
              else p.get("drop_probability"),
+             "best_worst": None if not settled_worst else settled_worst.get(p["id"]),
              "cycle": None if within is None else within.get(p["id"], p.get("drop_probability")),
              "worst": None if worst is None else worst.get(p["id"])}
             for p in view.doc.get("poses", [])]
