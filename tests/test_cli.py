@@ -76,6 +76,12 @@ def test_feeder_options_reach_the_plan(capsys, coin_stl):
     assert best["cycle_s"] == best["repetitions"] * 1.5
     # The coin's one wobble needs more than 70.71°: out of this table's reach.
     assert [f["code"] for f in doc["flags"]] == ["tilt_too_steep"] and doc["recommended"]["feasible"] is False
+    # The text's recommendation says so where the operator reads it, as the page does.
+    code, out, _ = run(capsys, "plan", coin_stl, "--com", "0,0,-0.05", "--max-tilt", "70")
+    block = out.split("Recommended:")[1].split("\nFlags:")[0]
+    assert "  not within this feeder's limits: the flags below say which step it cannot perform" in block
+    code, out, _ = run(capsys, "plan", coin_stl, "--com", "0,0,-0.05")
+    assert "not within this feeder's limits" not in out.split("Recommended:")[1].split("\nFlags:")[0]
     with pytest.raises(SystemExit):
         main(["plan", str(coin_stl), "--max-wobbles", "x"])
     code, _, err = run(capsys, "plan", coin_stl, "--max-tilt", "100")
