@@ -107,6 +107,19 @@ def test_index_lists_flagged_and_failed_parts_first(results):
     assert 0 < sum(marks) < len(marks)
 
 
+def test_index_hides_under_more_columns_the_numbers_no_part_has(results):
+    """A number column is brief (shown at once) iff it is not one of EXTRA and some part has
+    a value for it: this run simulated nothing, so "simulated" waits under "more columns"."""
+    from analyzer.report.html import EXTRA, NUMERIC
+    rows = summary_rows(results)
+    head = parse(results / "index.html").find(f".//{NS}table[@id='parts']/{NS}thead")
+    extra = {th.get("data-col"): "extra" in th.get("class").split() for th in head.iter(f"{NS}th")}
+    had = {k for k, *_ in NUMERIC if any(r.get(k) not in (None, "") for r in rows)}
+    assert "sim_success" not in had and extra["sim_success"]
+    assert {"n_faces", "shortest_len"} <= had
+    assert {k: extra[k] for k, *_ in NUMERIC} == {k: k in EXTRA or k not in had for k, *_ in NUMERIC}
+
+
 def table(page, table_id: str) -> list:
     """The rows of a page's table as {header text: cell text}."""
     t = page.find(f".//{NS}table[@id='{table_id}']")

@@ -128,6 +128,9 @@ def render_index(run: RunView, pdf: str | None, entries: dict | None = None, com
         rows.append({"row": r, "status": _status(r), "ends_on": _ends_on(r, e), "tilts": ", ".join(e.get("tilts") or []),
                      "thumb": thumb, "cells": _cells(r, e)})
     errors = run.totals["error"] > 0  # the error column only when some part failed
+    # A number no part has (no part simulated, ...) goes under "more columns", where it
+    # still says what it would hold: the brief table keeps room for those it has.
+    unused = {k for k, *_ in NUMERIC if all(r.values.get(k) is None for r in run.rows)}
     columns = ([{"key": "thumb", "label": "", "help": "the part at the end of its strategy", "num": False, "extra": False},
                 {"key": "part", "label": "part", "help": "part id", "num": False},
                 {"key": "status", "label": "status", "help": "clean, flagged (fails a check) or error", "num": False},
@@ -136,7 +139,8 @@ def render_index(run: RunView, pdf: str | None, entries: dict | None = None, com
                  "num": False},
                 {"key": "tilts", "label": "tilts to set °", "help": "the recommended strategy's tilts, in order",
                  "num": False}]
-               + [{"key": k, "label": lab, "help": h, "num": True, "extra": k in EXTRA} for k, lab, h, _ in NUMERIC])
+               + [{"key": k, "label": lab, "help": h, "num": True, "extra": k in EXTRA or k in unused}
+                  for k, lab, h, _ in NUMERIC])
     if errors:
         columns.append({"key": "error", "label": "error", "help": "why the analysis failed", "num": False})
     columns = [{"extra": False, **c} for c in columns]
