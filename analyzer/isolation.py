@@ -80,6 +80,10 @@ def _child(fn, items: list, limit_s: float, w: int, parent: int, reraise: tuple)
         os._exit(0)
 
 
+#: How the error of an item stopped at the time limit begins.
+TIME_LIMIT_STOP = "stopped: still running after the per-part time limit"
+
+
 def run_isolated(fn, limit_s: float, memory_limit_mb: float | None = None, what: str = "analysis") -> dict:
     """``fn()`` in a forked child, within the limits (see ``isolated_map``)."""
     with closing(isolated_map(lambda _: fn(), [None], limit_s, memory_limit_mb, what)) as results:
@@ -137,7 +141,7 @@ def _one_child(fn, items: list, limit_s: float, memory_limit_mb: float | None, w
                         break
                     remaining = start + limit_s - time.monotonic()
                     if remaining <= 0:
-                        stopped = f"stopped: still running after the per-part time limit of {limit_s:g} s"
+                        stopped = f"{TIME_LIMIT_STOP} of {limit_s:g} s"
                         break
                     wait = remaining if budget is None else min(remaining, MEMORY_POLL_S)
                     ready = select.select([pipe], [], [], wait)[0]

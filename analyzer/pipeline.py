@@ -41,7 +41,7 @@ from .catalog import MESH_SUFFIXES, Catalog, PartSpec, part_stem
 from .errors import AnalyzerError
 from .feeder import Feeder
 from .fileio import remove_stale, write_atomic
-from .isolation import anon_bytes, run_isolated
+from .isolation import TIME_LIMIT_STOP, anon_bytes, run_isolated
 from .meshio import LIMIT_ENV, default_max_triangles
 from .outdir import mark, now, output_lock, prepare, remove_leftovers, remove_part_files, remove_reports
 from .poses import PoseDeclaration
@@ -142,7 +142,17 @@ def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float
     res = run_isolated(partial(_analysis, analyze, task, finish), limit_s, memory_limit_mb)
     if res["status"] == "ok":
         return part_id, res["value"]
-    return part_id, {"status": "error", "error": res["error"], "seconds": res["seconds"]}
+    error = res["error"]
+    if error.startswith(TIME_LIMIT_STOP) and task["params"]["model"] == "dynamic":
+        error += DYNAMIC_TIME_HINT
+    return part_id, {"status": "error", "error": error, "seconds": res["seconds"]}
+
+
+#: What a part stopped at the time limit under the dynamic model is told (its sweep, not
+#: the file, is what takes long: busted.STL's 1,883-face hull takes 473 s of CPU).
+DYNAMIC_TIME_HINT = ("; the dynamic model follows every downhill direction of every resting face and takes minutes "
+                     "on hulls of many thin facets (README, \"Transition angles\"): raise the limit (--timeout, "
+                     "catalog.toml's time_limit_s) or plan this part with the physical model")
 
 
 def _finish(spec: PartSpec, sha256: str, outcome: dict) -> dict:

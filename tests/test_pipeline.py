@@ -18,7 +18,7 @@ from joblib.parallel import get_active_backend
 from analyzer.catalog import load_catalog, part_stem
 from analyzer.cli import main
 from analyzer.outdir import output_lock
-from analyzer.pipeline import analyze_task, run_catalog
+from analyzer.pipeline import DYNAMIC_TIME_HINT, analyze_task, run_catalog
 from analyzer.shapes import Coin, SplitCoin, box, convex_mesh, extrude, prism, random_polytope, wedge
 
 MANIFEST = """
@@ -244,11 +244,26 @@ def test_a_part_past_the_time_limit_is_stopped_and_reported(catalog_dir, tmp_pat
     rows = {r["part"]: r for r in res.rows}
     assert rows["wedges/shallow"]["status"] == "error"
     assert "time limit of 2 s" in rows["wedges/shallow"]["error"]
+    assert DYNAMIC_TIME_HINT not in rows["wedges/shallow"]["error"]  # (the physical model: nothing to suggest)
     others = {k: v for k, v in part_files(tmp_path / "out").items() if k != "wedges__shallow.json"}
     assert others == {k: v for k, v in part_files(clean).items() if k != "wedges__shallow.json"}
     # not cached: the next run tries again
     again = run_catalog(load_catalog(catalog_dir), tmp_path / "out", jobs=1, log=io.StringIO(), progress=False)
     assert again.computed == 1 and {r["part"]: r["status"] for r in again.rows}["wedges/shallow"] == "ok"
+
+
+def test_a_dynamic_part_past_the_time_limit_is_told_what_takes_long(tmp_path):
+    """The dynamic model's sweep takes minutes on hulls of many thin facets: its error row
+    says so, and what to do."""
+    root = tmp_path / "cat"
+    (root / "wedges").mkdir(parents=True)
+    wedge(3, 1, 0.4).export(root / "wedges" / "shallow.stl", file_type="stl")
+    (root / "catalog.toml").write_text('[defaults]\nmodel = "dynamic"\n', encoding="utf-8")
+    res = run_catalog(load_catalog(root, time_limit_s=1), tmp_path / "out", jobs=1, analyze=sleepy_analyze,
+                      log=io.StringIO(), progress=False)
+    error = res.rows[0]["error"]
+    assert error == "stopped: still running after the per-part time limit of 1 s" + DYNAMIC_TIME_HINT
+    assert "--timeout" in error and "physical model" in error
 
 
 def test_a_dying_worker_fails_only_its_part(catalog_dir, tmp_path):
