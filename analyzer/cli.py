@@ -511,6 +511,13 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+def _kept(args) -> str:
+    """What a stopped command leaves: a results folder's finished parts (or pages) are
+    kept and the next run resumes; one part planned or simulated leaves nothing."""
+    return {"run": "; finished parts are kept, run again to resume",
+            "report": "; finished pages are kept, run again to resume"}.get(args.command, "")
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -526,10 +533,10 @@ def main(argv=None) -> int:
         print(f"analyzer: error: {exc}", file=sys.stderr)
         return 2
     except Terminated:
-        print("analyzer: terminated (SIGTERM); finished parts are kept, run again to resume", file=sys.stderr)
+        print(f"analyzer: terminated (SIGTERM){_kept(args)}", file=sys.stderr)
         return 128 + signal.SIGTERM
     except KeyboardInterrupt:
-        print("analyzer: interrupted; finished parts are kept, run again to resume", file=sys.stderr)
+        print(f"analyzer: interrupted{_kept(args)}", file=sys.stderr)
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)

@@ -1,6 +1,7 @@
 """``analyzer plan`` and the options shared with ``run``: the answer first, one-line
 errors with exit 2, exit 1 for a target that cannot be reached, the feeder's limits."""
 import json
+import signal
 import subprocess
 import sys
 
@@ -93,3 +94,19 @@ def test_feeder_options_reach_the_plan(capsys, coin_stl):
 def test_version():
     out = subprocess.run([sys.executable, "-m", "analyzer.cli", "--version"], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == f"analyzer {__version__}"
+
+
+@pytest.mark.parametrize("stop, code, line", [(KeyboardInterrupt, 130, "analyzer: interrupted\n"),
+                                              ("sigterm", 143, "analyzer: terminated (SIGTERM)\n")])
+def test_a_stopped_plan_does_not_promise_a_resume(capsys, coin_stl, monkeypatch, stop, code, line):
+    """One part planned leaves nothing to resume (a catalog run's message says its finished
+    parts are kept): the line says only what stopped it."""
+    from analyzer import cli
+
+    def stopped(*args, **kwargs):
+        if stop == "sigterm":
+            cli._terminate(signal.SIGTERM, None)  # (what the handler main installs raises)
+        raise stop
+    monkeypatch.setattr(cli, "analyze_part", stopped)
+    assert main(["plan", str(coin_stl)]) == code
+    assert capsys.readouterr().err == line
