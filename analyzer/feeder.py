@@ -115,10 +115,12 @@ class Feeder:
         narrow, steep = self._problems(np.degrees(lo), np.degrees(hi))
         return ~(narrow | steep)
 
-    def strategy_problems(self, windows_deg: list, length: int) -> list:
+    def strategy_problems(self, windows_deg: list, length: int, planar: bool = False) -> list:
         """The feeder flags of a strategy with these step windows (degrees) and this many
         wobbles: [(code, reason)], at most one per code, in the order step problems (the
-        narrowest offending step named), then too_many_wobbles."""
+        narrowest offending step named), then too_many_wobbles.  ``planar``: a planar
+        part's strategy, whose steps are tilts, never wobbles (so the reasons say)."""
+        step, moves = ("step", "tilts") if planar else ("wobble", "wobbles")
         found = {}
         for k, (lo, hi) in enumerate(windows_deg):
             for code in self.step_problems(lo, hi):
@@ -130,14 +132,14 @@ class Feeder:
             below = ("" if not lo < self.max_tilt_deg < hi else
                      f", {self.max_tilt_deg - lo:.3g}° of it below the maximum tilt")
             out.append(("window_too_narrow",
-                        f"wobble {k + 1} works only for tilts {lo:.3f}–{hi:.3f}° (a {hi - lo:.3g}° window{below}), "
+                        f"{step} {k + 1} works only for tilts {lo:.3f}–{hi:.3f}° (a {hi - lo:.3g}° window{below}), "
                         f"narrower than the feeder's tilt accuracy of {self.tilt_accuracy_deg:g}°"))
         if "tilt_too_steep" in found:
             k = max(found["tilt_too_steep"], key=lambda i: windows_deg[i][0])
             out.append(("tilt_too_steep",
-                        f"wobble {k + 1} needs a tilt above {windows_deg[k][0]:.3f}°, "
+                        f"{step} {k + 1} needs a tilt above {windows_deg[k][0]:.3f}°, "
                         f"steeper than the feeder's maximum of {self.max_tilt_deg:g}°"))
         if length > self.max_wobbles:
             out.append(("too_many_wobbles",
-                        f"it needs {length} wobbles, more than the feeder's limit of {self.max_wobbles}"))
+                        f"it needs {length} {moves}, more than the feeder's limit of {self.max_wobbles}"))
         return out

@@ -69,7 +69,8 @@ def part_flags(doc: dict) -> list:
     if best is not None:
         onto = _faces(best["faces"])
         feeder = Feeder(**doc["feeder"])
-        found = problems(best, feeder)
+        planar = bool(doc.get("planar"))  # (its steps are tilts: it never wobbles)
+        found = problems(best, feeder, planar)
         flags += [(code, f"the recommended strategy (onto {onto}): {reason}") for code, reason in found]
         fragile = _fragile(doc, best)
         # A window the tilt accuracy does not fit is already flagged: the COM cannot make it worse.
@@ -84,7 +85,7 @@ def part_flags(doc: dict) -> list:
         if not best["exact"]:
             flags.append(("search_inexact",
                           f"the strategy search ran out of its step budget: the recommended strategy onto {onto} "
-                          f"({best['length']} wobbles) is the best found, not proven shortest"))
+                          f"({best['length']} {'tilts' if planar else 'wobbles'}) is the best found, not proven shortest"))
     if doc["com_source"] == "hull":
         why = next((w for w in doc["warnings"] if "centre of mass" in w), "the mesh does not enclose a volume")
         flags.append(("com_estimated", f"{why}; give 'com' in catalog.toml for a trustworthy plan"))

@@ -58,11 +58,12 @@ def pose_target(doc: dict) -> dict:
     return doc["target"].get("pose_target", doc["target"])
 
 
-def problems(entry: dict, feeder: Feeder) -> list:
-    """The feeder problems [(code, reason)] of a strategy entry."""
+def problems(entry: dict, feeder: Feeder, planar: bool = False) -> list:
+    """The feeder problems [(code, reason)] of a strategy entry (``planar``: of a planar
+    part, whose steps are tilts)."""
     # Magnitudes: a planar part's left tilts and windows are negative, [-hi, -lo].
     windows = [sorted((abs(lo), abs(hi))) for lo, hi in entry["windows_deg"]]
-    return feeder.strategy_problems(windows, entry["length"])
+    return feeder.strategy_problems(windows, entry["length"], planar)
 
 
 def recommended(doc: dict) -> dict | None:

@@ -302,9 +302,9 @@ def disagreement_lines(doc: dict, entry: dict) -> list:
             f"({_percent(d['share'])} of parts then) to {faces_text(d['physics'])}, not to {faces_text(d['plan'])} as the "
             "plan counts on (docs/theory.md, \"Kernel check\")" for d in disagreements(doc, entry)]
 
-def _feasible_own(doc: dict) -> bool:
+def feeder_has_own_outcomes(doc: dict) -> bool:
     """Whether the feeder's own levels force face sets the geometric outcomes do not list
-    (the text's "Within this feeder's limits" block)."""
+    (the answer's "Within this feeder's limits" block; a planar document's too)."""
     geometric = [o["faces"] for o in doc["outcomes"]]
     return any(o["faces"] not in geometric for o in doc["feasible_outcomes"])
 
@@ -329,7 +329,7 @@ def answer(doc: dict, name: str) -> list:
         if not best["feasible"]:  # (the page and the booklet say so too)
             out.append("  not within this feeder's limits: the flags below say which step it cannot perform"
                        + ("; what it can do is listed under \"Within this feeder's limits\" below"
-                          if _feasible_own(doc) else ""))
+                          if feeder_has_own_outcomes(doc) else ""))
         if best.get("yield") is not None:
             cycle = "" if best["cycle_s"] is None else f", {best['cycle_s']:.4g} s per part at {fd['wobble_s']:g} s a wobble"
             out.append(f"  ends on {ends_on(best) or faces_text(best['faces'])}; {_repetitions(best['repetitions'])} "
@@ -371,7 +371,7 @@ def answer(doc: dict, name: str) -> list:
     out.append("Smallest face sets the part can be forced onto (minimal outcomes):")
     out += [f"  {faces_text(s['faces'])}" + (f" ({_poses_text(s['poses'])})" if _in_poses(doc) else "")
             + f": {_summary(s)}" for s in doc["outcomes"]]
-    if _feasible_own(doc):
+    if feeder_has_own_outcomes(doc):
         out.append("Within this feeder's limits, the smallest face sets are:")
         out += [f"  {faces_text(s['faces'])}: {_summary(s)}" for s in doc["feasible_outcomes"]]
     if "target" in doc:

@@ -116,6 +116,7 @@ def test_cli_plans_a_polygon_and_a_section(tmp_path, capsys):
     lines = text.splitlines()
     assert lines[3].startswith("Recommended: 1 tilt leaving the part on edge 0")
     assert lines[4].strip().startswith("step 1: tilt the table") and "to the left" in lines[4]
+    assert "not within this feeder's limits" not in text
     path = tmp_path / "prism.stl"
     prism(QUAD).export(path)
     assert main(["plan", str(path), "--section", "normal=0,0,1", "--json"]) == 0
@@ -134,3 +135,19 @@ def test_cli_bad_polygon_is_one_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_cli_says_a_profile_s_strategy_is_beyond_the_feeder_in_its_own_words(capsys):
+    """A profile's only strategy needs a left tilt of 56.31-66.80°: with a 50° table the
+    answer says it cannot be performed, and its flag speaks of steps and tilts (a planar
+    part never wobbles)."""
+    assert main(["plan", "--polygon", "0,0;4,0;2,2;-1,2", "--com", "1.5,1", "--max-tilt", "50"]) == 0
+    text = capsys.readouterr().out
+    block = text.split("Recommended:")[1].split("\nFlags:")[0]
+    assert "  not within this feeder's limits: the flags below say which step it cannot perform" in block
+    flags = text.split("\nFlags:\n")[1].split("\n\n")[0]
+    assert "tilt_too_steep: the recommended strategy (onto {1}): step 1 needs a tilt above 56.310°" in flags
+    assert "wobble" not in flags
+    from analyzer.feeder import Feeder
+    assert Feeder(max_wobbles=1).strategy_problems([(10.0, 20.0), (30.0, 40.0)], 2, planar=True) == \
+        [("too_many_wobbles", "it needs 2 tilts, more than the feeder's limit of 1")]

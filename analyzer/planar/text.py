@@ -8,6 +8,8 @@ says, in the words of the 3-D answer (``analyzer/text.py``).  Degrees; tilts sig
 """
 from __future__ import annotations
 
+from ..text import feeder_has_own_outcomes
+
 
 def edges_text(ids, limit: int = 12) -> str:
     """'edge 3' for one edge, 'edges {0, 3}' for several (at most ``limit`` listed)."""
@@ -67,6 +69,10 @@ def answer(doc: dict, name: str) -> list:
         out.append(f"Recommended: {_tilts(best['length'])} leaving the part on {edges_text(best['faces'])} "
                    f"({best['reason']})")
         out += ["  " + s for s in steps_text(best)] or ["  nothing to do: the part already rests there"]
+        if not best["feasible"]:  # (as the 3-D answer and the page say)
+            out.append("  not within this feeder's limits: the flags below say which step it cannot perform"
+                       + ("; what it can do is listed under \"Within this feeder's limits\" below"
+                          if feeder_has_own_outcomes(doc) else ""))
         m = best["com_margin"]
         out.append(f"  centre-of-mass margin {m['radius']:.4g} ({100 * m['relative']:.3g}% of the part's size); "
                    f"beyond it {m['limit']}")
@@ -86,8 +92,7 @@ def answer(doc: dict, name: str) -> list:
                                                                   else "cannot be forced") for p in doc["poses"]]
     out.append("Smallest edge sets the part can be forced onto (minimal outcomes):")
     out += [f"  {edges_text(s['faces'])}: {_summary(s)}" for s in doc["outcomes"]]
-    geometric = [o["faces"] for o in doc["outcomes"]]
-    if any(o["faces"] not in geometric for o in doc["feasible_outcomes"]):
+    if feeder_has_own_outcomes(doc):
         out.append("Within this feeder's limits, the smallest edge sets are:")
         out += [f"  {edges_text(s['faces'])}: {_summary(s)}" for s in doc["feasible_outcomes"]]
     simple = doc["simple_strategy"]
