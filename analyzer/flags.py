@@ -111,6 +111,10 @@ def simulation_flag(doc: dict) -> dict | None:
     if sim.get("wobbles_not_at_rest"):
         outside += (f"; {sim['wobbles_not_at_rest']} wobbles left it still moving after the wait, as a part rolling "
                     "like a wheel does in the simulator, whose contacts have no rolling resistance")
+    # What a quasi-static plan misses on a real table is mostly the falls' momentum, which
+    # the dynamic model follows (validation/README.md: its plans held where these failed).
+    if sim["wobbles_outside_model"] and doc.get("model") != "dynamic":
+        outside += "; the quasi-static model leaves out the momentum of the part's falls: plan it with --model dynamic"
     return {"code": "fails_in_simulation",
             "reason": f"replayed in {sim['engine']} ({sim['wobbles_per_step']} wobbles a step), the recommended "
                       f"strategy ended as planned from {sim['success']} of {sim['starts']} starts "

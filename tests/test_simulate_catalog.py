@@ -73,6 +73,14 @@ def test_a_plan_that_fails_in_the_simulator_is_flagged_with_the_starts_it_failed
     rolling["simulation"]["wobbles_not_at_rest"] = 12
     assert "12 wobbles left it still moving after the wait" in simulation_flag(rolling)["reason"]
     assert "still moving" not in flag["reason"]
+    # Wobbles outside a quasi-static model: the momentum it leaves out, and the model that has it.
+    hint = "the quasi-static model leaves out the momentum of the part's falls: plan it with --model dynamic"
+    physical = _simulated(success=1, outside=3)
+    physical["model"] = "physical"
+    assert simulation_flag(physical)["reason"].endswith("left the model's transitions; " + hint)
+    dynamic = {**physical, "model": "dynamic"}
+    assert hint not in simulation_flag(dynamic)["reason"]  # (already that model)
+    assert hint not in simulation_flag(_simulated(success=1))["reason"]  # (nothing left the model)
 
 
 def test_plain_run_has_no_simulation_and_unchanged_cache_keys(tmp_path):
