@@ -77,7 +77,8 @@ def _face_groups(text: str) -> tuple:
 
 
 def add_plan_options(p: argparse.ArgumentParser) -> None:
-    """Planner options shared by ``plan`` and ``run`` (defaults from PlanParams)."""
+    """Planner options of ``plan`` and ``simulate`` (defaults from PlanParams); ``run`` reads
+    them from catalog.toml (its ``--model`` overrides the model)."""
     d = PlanParams()
     p.add_argument("--model", choices=["physical", "paper", "dynamic"], default=d.model,
                    help="transition model: edge segment (physical, default), edge line (paper), "
@@ -293,6 +294,8 @@ def cmd_run(args) -> int:
         load_simulator()  # MuJoCo missing: one line before any work
     catalog = load_catalog(catalog_dir, time_limit_s=args.timeout, memory_limit_mb=args.memory_limit)
     catalog = dataclasses.replace(catalog, feeder=feeder_from_args(args, catalog.feeder))
+    if args.model is not None:  # (a catalog-wide setting, like the feeder's)
+        catalog = dataclasses.replace(catalog, params=dataclasses.replace(catalog.params, model=args.model))
     report = None if args.no_report else (lambda folder: _render(folder, args.jobs, args.pdf, catalog.time_limit_s,
                                                                    catalog.memory_limit_mb))
     result = run_catalog(catalog, out, jobs=args.jobs, backend=args.backend, scheduler=args.scheduler,
@@ -464,6 +467,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", choices=["loky", "dask"], default="loky",
                    help="loky: processes on this machine (default); dask: a Dask cluster (--scheduler)")
     r.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address for --backend dask, e.g. tcp://host:8786")
+    r.add_argument("--model", choices=["physical", "paper", "dynamic"],
+                   help="transition model of every part (default: catalog.toml's model, else physical)")
     r.add_argument("--timeout", type=_positive("--timeout", "seconds"), metavar="SECONDS",
                    help="per-part time limit (default: catalog.toml's time_limit_s, else 300)")
     r.add_argument("--memory-limit", type=_positive("--memory-limit", "MiB"), metavar="MB",

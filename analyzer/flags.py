@@ -115,7 +115,7 @@ def simulation_flag(doc: dict) -> dict | None:
     # the dynamic model follows (validation/README.md: its plans held where these failed).
     if sim["wobbles_outside_model"] and doc.get("model") != "dynamic":
         outside += ("; the quasi-static model leaves out the momentum of the part's falls: plan it with the dynamic "
-                    "model (--model dynamic; in a catalog, model = \"dynamic\" in catalog.toml)")
+                    "model (--model dynamic)")
     return {"code": "fails_in_simulation",
             "reason": f"replayed in {sim['engine']} ({sim['wobbles_per_step']} wobbles a step), the recommended "
                       f"strategy ended as planned from {sim['success']} of {sim['starts']} starts "

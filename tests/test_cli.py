@@ -110,3 +110,20 @@ def test_a_stopped_plan_does_not_promise_a_resume(capsys, coin_stl, monkeypatch,
     monkeypatch.setattr(cli, "analyze_part", stopped)
     assert main(["plan", str(coin_stl)]) == code
     assert capsys.readouterr().err == line
+
+
+def test_run_model_overrides_the_catalog_s_for_every_part(tmp_path, capsys):
+    """``run --model`` sets the transition model of every part, over catalog.toml's (as the
+    feeder options override its [feeder]); without it the manifest's model stands."""
+    from analyzer.shapes import box
+    root = tmp_path / "cat"
+    root.mkdir()
+    box(2, 1, 0.5).export(root / "brick.stl")
+    (root / "catalog.toml").write_text('[defaults]\nmodel = "paper"\n', encoding="utf-8")
+    for flags, model in ([], "paper"), (["--model", "dynamic"], "dynamic"):
+        out = tmp_path / f"out-{model}"
+        assert main(["run", str(root), "--out", str(out), "--jobs", "1", "--no-report", *flags]) == 0
+        doc = json.loads((out / "parts" / "brick.json").read_text(encoding="utf-8"))
+        run = json.loads((out / "run.json").read_text(encoding="utf-8"))
+        assert doc["model"] == model and run["params"]["model"] == model
+    capsys.readouterr()

@@ -75,7 +75,7 @@ def test_a_plan_that_fails_in_the_simulator_is_flagged_with_the_starts_it_failed
     assert "still moving" not in flag["reason"]
     # Wobbles outside a quasi-static model: the momentum it leaves out, and the model that has it.
     hint = ("the quasi-static model leaves out the momentum of the part's falls: plan it with the dynamic model "
-            "(--model dynamic; in a catalog, model = \"dynamic\" in catalog.toml)")
+            "(--model dynamic)")
     physical = _simulated(success=1, outside=3)
     physical["model"] = "physical"
     assert simulation_flag(physical)["reason"].endswith("left the model's transitions; " + hint)
