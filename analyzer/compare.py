@@ -38,22 +38,34 @@ def _strategies(doc: dict | None) -> dict:
     return found
 
 
+#: Flags only a part replayed in the simulator can raise (``--simulate``): a run that did
+#: not replay the part says nothing about them.
+SIMULATION_FLAGS = ("fails_in_simulation",)
+
+
 def compare_runs(previous, current) -> dict:
     """Differences from the results folder ``previous`` to ``current`` (lists sorted by part):
     added, removed, status_changed [{part, before, after}], newly_flagged / unflagged
-    [{part, codes}], strategies_changed [{part, changes: [text]}]."""
+    [{part, codes}], strategies_changed [{part, changes: [text]}], and not_compared [{part,
+    codes}]: simulation flags of a part replayed in only one of the two runs, which are
+    neither raised nor cleared by the other."""
     previous, current = Path(previous), Path(current)
     before = {r["part"]: r for r in read_summary(previous)}
     after = {r["part"]: r for r in read_summary(current)}
     common = sorted(set(before) & set(after))
     result = {"previous": str(previous), "added": sorted(set(after) - set(before)),
               "removed": sorted(set(before) - set(after)), "status_changed": [], "newly_flagged": [],
-              "unflagged": [], "strategies_changed": []}
+              "unflagged": [], "strategies_changed": [], "not_compared": []}
     for part in common:
         b, a = before[part], after[part]
         if b["status"] != a["status"]:
             result["status_changed"].append({"part": part, "before": b["status"], "after": a["status"]})
         fb, fa = set(filter(None, b["flags"].split(";"))), set(filter(None, a["flags"].split(";")))
+        if bool(b.get("sim_success")) != bool(a.get("sim_success")):  # (text, empty if not replayed)
+            unknown = {c for c in fb ^ fa if c in SIMULATION_FLAGS}
+            if unknown:
+                result["not_compared"].append({"part": part, "codes": sorted(unknown)})
+            fb, fa = fb - unknown, fa - unknown
         if fa - fb:
             result["newly_flagged"].append({"part": part, "codes": sorted(fa - fb)})
         if fb - fa:
@@ -95,4 +107,5 @@ def comparison_lines(c: dict, limit: int = 8) -> list:
     section("newly flagged", c["newly_flagged"], lambda i: f"{i['part']} [{';'.join(i['codes'])}]")
     section("unflagged", c["unflagged"], lambda i: f"{i['part']} [{';'.join(i['codes'])}]")
     section("strategies changed", c["strategies_changed"], lambda i: i["part"])
+    section("simulated in one run only", c.get("not_compared", []), lambda i: f"{i['part']} [{';'.join(i['codes'])}]")
     return lines or ["  no changes"]

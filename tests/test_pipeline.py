@@ -474,3 +474,33 @@ def test_cli_run_writes_the_reports(tmp_path, capsys):
     assert f"report: {out / 'index.html'}" in capsys.readouterr().out
     assert (out / "index.html").is_file() and (out / "parts" / "brick.html").is_file()
     assert main(["report", str(out), "--jobs", "1", "--pdf", "none"]) == 0
+
+
+def test_compare_does_not_count_a_simulation_flag_of_a_part_replayed_in_one_run_only(tmp_path):
+    """A run without --simulate cannot raise or clear fails_in_simulation: the part is listed
+    as simulated in one run only, not as unflagged (or newly flagged); its other flags and
+    parts replayed in both runs compare as ever."""
+    import csv
+    from analyzer.compare import compare_runs, comparison_lines
+
+    def folder(name, rows):
+        out = tmp_path / name
+        out.mkdir()
+        with open(out / "summary.csv", "w", newline="", encoding="utf-8") as f:
+            w = csv.DictWriter(f, fieldnames=["part", "status", "flags", "json", "sim_success"])
+            w.writeheader()
+            w.writerows({"status": "ok", "json": "parts/none.json", **r} for r in rows)
+        return out
+    before = folder("before", [{"part": "a", "flags": "fails_in_simulation;fragile_com", "sim_success": "0.2"},
+                               {"part": "b", "flags": "fails_in_simulation", "sim_success": "0.0"},
+                               {"part": "c", "flags": "fragile_com", "sim_success": ""}])
+    after = folder("after", [{"part": "a", "flags": "", "sim_success": ""},
+                             {"part": "b", "flags": "", "sim_success": "1.0"},
+                             {"part": "c", "flags": "fails_in_simulation", "sim_success": "0.5"}])
+    c = compare_runs(before, after)
+    assert c["not_compared"] == [{"part": "a", "codes": ["fails_in_simulation"]},
+                                 {"part": "c", "codes": ["fails_in_simulation"]}]
+    assert c["unflagged"] == [{"part": "a", "codes": ["fragile_com"]}, {"part": "b", "codes": ["fails_in_simulation"]},
+                              {"part": "c", "codes": ["fragile_com"]}]
+    assert c["newly_flagged"] == []
+    assert "  simulated in one run only (2): a [fails_in_simulation], c [fails_in_simulation]" in comparison_lines(c)

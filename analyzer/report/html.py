@@ -165,7 +165,8 @@ def _diff(run: RunView, compare: dict | None) -> dict | None:
                        for i in compare.get("status_changed", [])],
             "flagged": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("newly_flagged", [])],
             "unflagged": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("unflagged", [])],
-            "plans": [{**link(i["part"]), "text": "; ".join(i["changes"])} for i in compare.get("strategies_changed", [])]}
+            "plans": [{**link(i["part"]), "text": "; ".join(i["changes"])} for i in compare.get("strategies_changed", [])],
+            "not_compared": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("not_compared", [])]}
 
 
 def _poses(view: PartView) -> list:
