@@ -48,14 +48,17 @@ def compare_runs(previous, current) -> dict:
     added, removed, status_changed [{part, before, after}], newly_flagged / unflagged
     [{part, codes}], strategies_changed [{part, changes: [text]}], and not_compared [{part,
     codes}]: simulation flags of a part replayed in only one of the two runs, which are
-    neither raised nor cleared by the other."""
+    neither raised nor cleared by the other.  settings_changed [{setting, before, after}]:
+    the catalog-wide planner and feeder settings (run.json) that differ, which explain
+    changes across every part."""
     previous, current = Path(previous), Path(current)
     before = {r["part"]: r for r in read_summary(previous)}
     after = {r["part"]: r for r in read_summary(current)}
     common = sorted(set(before) & set(after))
     result = {"previous": str(previous), "added": sorted(set(after) - set(before)),
               "removed": sorted(set(before) - set(after)), "status_changed": [], "newly_flagged": [],
-              "unflagged": [], "strategies_changed": [], "not_compared": []}
+              "unflagged": [], "strategies_changed": [], "not_compared": [],
+              "settings_changed": _settings_changed(previous, current)}
     for part in common:
         b, a = before[part], after[part]
         if b["status"] != a["status"]:
@@ -86,6 +89,25 @@ def compare_runs(previous, current) -> dict:
     return result
 
 
+def _settings(folder: Path) -> dict:
+    """{setting: value} of a results folder's run.json: its planner params and feeder
+    ("feeder." before the feeder's keys); empty if run.json cannot be read."""
+    try:
+        with open(folder / "run.json", encoding="utf-8") as f:
+            run = json.load(f)
+    except (OSError, ValueError):
+        return {}
+    return {**(run.get("params") or {}), **{f"feeder.{k}": v for k, v in (run.get("feeder") or {}).items()}}
+
+
+def _settings_changed(previous: Path, current: Path) -> list:
+    before, after = _settings(previous), _settings(current)
+    if not before or not after:
+        return []
+    return [{"setting": k, "before": before.get(k), "after": after.get(k)}
+            for k in sorted(set(before) | set(after)) if before.get(k) != after.get(k)]
+
+
 def _natural(what: str) -> tuple:
     head, _, num = what.partition(" ")
     return (head, int(num)) if num.isdigit() else (head, -1)
@@ -101,6 +123,7 @@ def comparison_lines(c: dict, limit: int = 8) -> list:
         shown = ", ".join(fmt(i) for i in items[:limit])
         more = f" … and {len(items) - limit} more" if len(items) > limit else ""
         lines.append(f"  {title} ({len(items)}): {shown}{more}")
+    section("settings changed", c.get("settings_changed", []), lambda i: f"{i['setting']} {i['before']}->{i['after']}")
     section("added", c["added"], str)
     section("removed", c["removed"], str)
     section("status changed", c["status_changed"], lambda i: f"{i['part']} {i['before']}->{i['after']}")

@@ -504,3 +504,20 @@ def test_compare_does_not_count_a_simulation_flag_of_a_part_replayed_in_one_run_
                               {"part": "c", "codes": ["fragile_com"]}]
     assert c["newly_flagged"] == []
     assert "  simulated in one run only (2): a [fails_in_simulation], c [fails_in_simulation]" in comparison_lines(c)
+    assert c["settings_changed"] == []  # (no run.json on either side: nothing to tell)
+
+
+def test_compare_names_the_settings_that_changed(catalog_dir, tmp_path):
+    """A catalog planned again with another model or feeder changes many parts at once: the
+    comparison says which settings changed (run.json), in compare.json and the run's lines."""
+    from analyzer.compare import comparison_lines
+    first = tmp_path / "first"
+    run(catalog_dir, first, jobs=1)
+    toml = (catalog_dir / "catalog.toml").read_text()
+    assert "max_tilt_deg = 75\n" in toml
+    (catalog_dir / "catalog.toml").write_text(toml.replace("max_tilt_deg = 75\n", "max_tilt_deg = 70\n", 1))
+    c = run(catalog_dir, tmp_path / "second", jobs=1, compare_with=first).comparison
+    assert c["settings_changed"] == [{"setting": "feeder.max_tilt_deg", "before": 75.0, "after": 70.0}]
+    assert comparison_lines(c)[0] == "  settings changed (1): feeder.max_tilt_deg 75.0->70.0"
+    same = run(catalog_dir, tmp_path / "third", jobs=1, compare_with=tmp_path / "second").comparison
+    assert same["settings_changed"] == []

@@ -166,7 +166,9 @@ def _diff(run: RunView, compare: dict | None) -> dict | None:
             "flagged": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("newly_flagged", [])],
             "unflagged": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("unflagged", [])],
             "plans": [{**link(i["part"]), "text": "; ".join(i["changes"])} for i in compare.get("strategies_changed", [])],
-            "not_compared": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("not_compared", [])]}
+            "not_compared": [{**link(i["part"]), "text": ", ".join(i["codes"])} for i in compare.get("not_compared", [])],
+            "settings": [{"part": i["setting"], "page": None, "text": f"{i['before']} → {i['after']}"}
+                         for i in compare.get("settings_changed", [])]}
 
 
 def _poses(view: PartView) -> list:
