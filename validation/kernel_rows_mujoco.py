@@ -11,6 +11,10 @@ the first step of the plan's recommended strategy.
 
     python validation/kernel_rows_mujoco.py --part C --tilt 33.32 --faces 0,5,1,3 [--n 60] [--seed 7]
     python validation/kernel_rows_mujoco.py --part catalogs/demo/brackets/l_bracket.stl --faces 0,1
+    python validation/kernel_rows_mujoco.py --part catalogs/demo/brackets/l_bracket.stl --faces 0,1 --engine pybullet
+
+``--engine pybullet`` runs the same wobbles on Bullet (validation/pybullet_table.py, through
+replay_plans.py's ``engine_factory``; validation only, ``pip install pybullet``).
 
 About 0.8 s of CPU per wobble. z is (simulated - model) / the binomial standard error (floored
 at half a count where the model says 0); TV is the total variation distance of the row. The
@@ -29,24 +33,27 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from replay_plans import POLYTOPES  # noqa: E402
+from replay_plans import POLYTOPES, engine_factory  # noqa: E402
 
 from analyzer import PlanParams, analyze_part, wobble_kernel  # noqa: E402
 from analyzer.meshio import load_mesh  # noqa: E402
 from analyzer.shapes import convex_mesh, random_polytope  # noqa: E402
 from analyzer.simulate.body import rigid_part  # noqa: E402
-from analyzer.simulate.mujoco_model import SETTINGS, MujocoTable  # noqa: E402
+from analyzer.simulate.mujoco_model import SETTINGS  # noqa: E402
 from analyzer.simulate.orientation import face_tolerances, resting_face, resting_rotation  # noqa: E402
 from analyzer.simulate.run import plan_settings  # noqa: E402
 from analyzer.simulate.schedule import recommended_schedule  # noqa: E402
 from analyzer.simulate.wobble import Wobble  # noqa: E402
 
-#: Model probabilities below this are left out of a row's table unless MuJoCo reaches the face.
+#: Model probabilities below this are left out of a row's table unless the simulator reaches the face.
 SHOWN = 1e-4
+
+#: Each engine's name in the table's header.
+ENGINE_NAMES = {"mujoco": "MuJoCo", "pybullet": "PyBullet"}
 
 
 def row_text(face: int, counts: Counter, n: int, model: np.ndarray) -> str:
-    """One start face's markdown row: each end face as MuJoCo's share / the model's (z), over
+    """One start face's markdown row: each end face as the simulator's share / the model's (z), over
     the wobbles that started on the face (``counts``: end face, None for no face at rest, or
     "left before the wobble")."""
     n = n - counts.get("left before the wobble", 0)
@@ -68,6 +75,8 @@ def main(argv=None) -> int:
     ap.add_argument("--faces", required=True, help="start faces, comma-separated")
     ap.add_argument("--n", type=int, default=60, help="wobbles per start face (default 60)")
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--engine", choices=tuple(ENGINE_NAMES), default="mujoco",
+                    help="the simulator (default mujoco; pybullet: validation/pybullet_table.py)")
     args = ap.parse_args(argv)
     if args.part in POLYTOPES:
         seed, points = POLYTOPES[args.part]
@@ -81,13 +90,15 @@ def main(argv=None) -> int:
             raise SystemExit(f"{name}: no recommended strategy; give --tilt")
         args.tilt = math.degrees(schedule.steps[0].tilt)
     settings = plan_settings(plan, SETTINGS)
-    table = MujocoTable(rigid_part(plan, mesh, settings.size), settings)
+    table = engine_factory(args.engine)(rigid_part(plan, mesh, settings.size), settings)
     faces = plan.faces
     tol = face_tolerances(faces.normals, faces.edges, settings.face_tol)
     kernel = wobble_kernel(plan, args.tilt)
     tilt = math.radians(args.tilt)
-    print(f"{name}, one wobble at {args.tilt:.2f}°, ramps {settings.ramp_s:g} s, seed {args.seed}\n")
-    print("| start face | wobbles | end face: MuJoCo / the model (z) | no face at rest | TV |")
+    engine = ENGINE_NAMES[args.engine]
+    print(f"{name}, one wobble at {args.tilt:.2f}°, ramps {settings.ramp_s:g} s, seed {args.seed}"
+          + ("" if args.engine == "mujoco" else f", {engine}") + "\n")
+    print(f"| start face | wobbles | end face: {engine} / the model (z) | no face at rest | TV |")
     print("|---|---|---|---|---|")
     for face in (int(f) for f in args.faces.split(",")):
         if not plan.transitions.stable[face]:
