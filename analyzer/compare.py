@@ -90,14 +90,15 @@ def compare_runs(previous, current) -> dict:
 
 
 def _settings(folder: Path) -> dict:
-    """{setting: value} of a results folder's run.json: its planner params and feeder
-    ("feeder." before the feeder's keys); empty if run.json cannot be read."""
+    """{setting: value} of a results folder's run.json: the analyzer's version, its planner
+    params and feeder ("feeder." before the feeder's keys); empty if run.json cannot be read."""
     try:
         with open(folder / "run.json", encoding="utf-8") as f:
             run = json.load(f)
     except (OSError, ValueError):
         return {}
-    return {**(run.get("params") or {}), **{f"feeder.{k}": v for k, v in (run.get("feeder") or {}).items()}}
+    return {"analyzer_version": run.get("analyzer_version"), **(run.get("params") or {}),
+            **{f"feeder.{k}": v for k, v in (run.get("feeder") or {}).items()}}
 
 
 def _settings_changed(previous: Path, current: Path) -> list:

@@ -521,3 +521,9 @@ def test_compare_names_the_settings_that_changed(catalog_dir, tmp_path):
     assert comparison_lines(c)[0] == "  settings changed (1): feeder.max_tilt_deg 75.0->70.0"
     same = run(catalog_dir, tmp_path / "third", jobs=1, compare_with=tmp_path / "second").comparison
     assert same["settings_changed"] == []
+    older = json.loads((first / "run.json").read_text(encoding="utf-8"))
+    (first / "run.json").write_text(json.dumps({**older, "analyzer_version": "0.1.0"}), encoding="utf-8")
+    from analyzer import __version__
+    from analyzer.compare import compare_runs
+    assert compare_runs(first, tmp_path / "second")["settings_changed"][0] == \
+        {"setting": "analyzer_version", "before": "0.1.0", "after": __version__}
