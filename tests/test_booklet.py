@@ -285,3 +285,14 @@ def test_workers_are_stopped_before_the_assembly_and_restart_for_the_next_render
         written = render_reports(out, jobs=2, pdf="all")
         assert written["pdf"].read_bytes() == serial  # worker processes write the same bytes
         assert len(written["parts"]) == n and loky_workers() == []
+
+
+def test_the_summary_page_gives_every_setting_and_flag_uncut(results):
+    """The booklet's first page wraps the run's lines (planner settings, feeder, flag counts)
+    instead of cutting them at the page's edge; its table rows keep their columns."""
+    first = " ".join(pdftotext_pages(results / "report.pdf")[0].split())
+    run = json.loads((results / "run.json").read_text(encoding="utf-8"))
+    for key, value in {**run["params"], **run["feeder"]}.items():
+        assert f"{key}={value}" in first, key
+    for code, n in load_run(results).flag_counts:
+        assert f"{code} ×{n}" in first, code

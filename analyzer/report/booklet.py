@@ -92,7 +92,12 @@ def write_summary(run: RunView, rows, path: Path) -> Path:
     """The booklet's first page: run, totals, flag counts and the parts it contains."""
     doc = Document()
     page = _header(doc.page(), "Parts-feeder design review", f"catalog {run.run.get('catalog', '')}")
-    _lines(page, 1.17, summary_text(run, rows), "Courier", SUMMARY)
+    # The lines above the table wrap (the settings and flags of a run run long; clipped,
+    # a feeder's min_yield was lost); the table's rows keep their columns and are clipped.
+    text = summary_text(run, rows).split("\n")
+    at = next((i for i, line in enumerate(text) if line.startswith("part ")), len(text))
+    prose = [piece for line in text[:at] for piece in _hard_wrap(line, "Courier", SUMMARY, LINE * PT)]
+    _lines(page, 1.17, "\n".join(prose + text[at:]), "Courier", SUMMARY)
     return doc.save(path, Creator=CREATOR)
 
 
