@@ -296,3 +296,18 @@ def test_the_summary_page_gives_every_setting_and_flag_uncut(results):
         assert f"{key}={value}" in first, key
     for code, n in load_run(results).flag_counts:
         assert f"{code} ×{n}" in first, code
+
+
+def test_the_operator_page_gives_the_recommended_strategy_s_reason_uncut(tmp_path):
+    """The operator page's heading wraps: the reason the strategy was chosen (long where no
+    single pose can be forced, as on tube.obj) is in the PDF's text whole."""
+    import trimesh
+    from analyzer.report.draw import plain
+    mesh = trimesh.load(Path(__file__).parent / "meshes" / "tube.obj", force="mesh")
+    out = build_results(tmp_path / "out", parts=[("tube", mesh, None, None)], with_error=False)
+    render_reports(out, jobs=1, pdf="all")
+    (row, doc, stamp), = documents(out)
+    text = " ".join(" ".join(pdftotext_pages(out / stamp["pdf"])).split())
+    reason = " ".join(plain(part_view(doc, row).best_reason).split())
+    assert len(reason) > 90  # (beyond the heading's first line)
+    assert f"Strategy for the operator ({reason})" in text

@@ -393,7 +393,7 @@ def _subtitle(view: PartView) -> str:
 
 
 def _operator_text(view: PartView) -> str:
-    lines = [f"Strategy for the operator ({view.best_reason})", "",
+    lines = [*_wrapped(f"Strategy for the operator ({view.best_reason})", "", "  "), "",
              f"{'step':>4}  {'set tilt to':>11}  {'window (deg)':>17}  {'wobble':<12}  part then rests on one of",
              f"{'0':>4}  {'0° (flat)':>11}  {'':>17}  {'':<12}  {faces_label(view.doc['initial'], 12)}"]
     for st in view.steps:
