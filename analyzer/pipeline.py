@@ -152,7 +152,7 @@ def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float
 #: the file, is what takes long: busted.STL's 1,883-face hull takes 473 s of CPU).
 DYNAMIC_TIME_HINT = ("; the dynamic model follows every downhill direction of every resting face and takes minutes "
                      "on hulls of many thin facets (README, \"Transition angles\"): raise the limit (--timeout, "
-                     "catalog.toml's time_limit_s) or plan this part with the physical model")
+                     "catalog.toml's time_limit_s) or use the physical model (--model physical)")
 
 
 def _finish(spec: PartSpec, sha256: str, outcome: dict) -> dict:
