@@ -120,8 +120,8 @@ def test_run_model_overrides_the_catalog_s_for_every_part(tmp_path, capsys):
     root.mkdir()
     box(2, 1, 0.5).export(root / "brick.stl")
     (root / "catalog.toml").write_text('[defaults]\nmodel = "paper"\n', encoding="utf-8")
+    out = tmp_path / "out"  # (one folder: the cache is keyed by the model too)
     for flags, model in ([], "paper"), (["--model", "dynamic"], "dynamic"):
-        out = tmp_path / f"out-{model}"
         assert main(["run", str(root), "--out", str(out), "--jobs", "1", "--no-report", *flags]) == 0
         doc = json.loads((out / "parts" / "brick.json").read_text(encoding="utf-8"))
         run = json.loads((out / "run.json").read_text(encoding="utf-8"))
