@@ -155,6 +155,17 @@ DYNAMIC_TIME_HINT = ("; the dynamic model follows every downhill direction of ev
                      "catalog.toml's time_limit_s) or use the physical model (--model physical)")
 
 
+def _drawings_hint(root: Path) -> str:
+    """For a catalog without parts: the 2-D drawings its folder holds, which the folder
+    search never picks up (docs/catalog.md: a drawing is a part only as a [[part]] entry
+    with planar = true)."""
+    from .planar.io import PLANAR_SUFFIXES
+    found = sorted(p.relative_to(root).as_posix() for p in root.rglob("*")
+                   if p.suffix.lower() in PLANAR_SUFFIXES and p.is_file())[:3]
+    return (f"; its drawings ({', '.join(found)}) are parts only as [[part]] entries with planar = true."
+            if found else "")
+
+
 def _finish(spec: PartSpec, sha256: str, outcome: dict) -> dict:
     """A finished analysis' outcome with its cache entry's and part file's texts and its
     summary row made (``results.finished_part``), so the run's parent only writes them."""
@@ -302,7 +313,8 @@ def run_catalog(catalog: Catalog, out, jobs: int = -1, backend: str = "loky", sc
         raise AnalyzerError(f"--compare {previous}: not a results folder (no summary.csv)")
     if not catalog.parts and not allow_empty:
         raise AnalyzerError(f"{catalog.root}: the catalog has no parts (no {'/'.join(sorted(MESH_SUFFIXES))} file "
-                            "and no [[part]] entry): is the share mounted? Pass --allow-empty to accept an empty catalog")
+                            f"and no [[part]] entry){_drawings_hint(catalog.root) or ': is the share mounted?'} "
+                            "Pass --allow-empty to accept an empty catalog")
     max_triangles = default_max_triangles()  # an invalid setting stops the run here, before any work
     t0 = time.monotonic()
     with ExitStack() as workers:

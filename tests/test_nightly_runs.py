@@ -74,6 +74,24 @@ def test_an_empty_catalog_is_an_error_unless_allowed(tmp_path, capsys):
     assert main(["run", str(empty), "--out", str(out), "--allow-empty", "--jobs", "1", "--pdf", "none"]) == 0
     assert "0 parts" in capsys.readouterr().out
     assert pd.read_csv(out / "summary.csv").empty and (out / "index.html").is_file()
+    assert "is the share mounted?" in err and "drawings" not in err
+
+
+def test_an_empty_catalog_of_drawings_says_how_they_become_parts(tmp_path, capsys):
+    """The folder search never picks up 2-D drawings: a folder of profiles is told they are
+    parts only as planar [[part]] entries (not asked whether its share is mounted)."""
+    root = tmp_path / "profiles"
+    (root / "sub").mkdir(parents=True)
+    (root / "sub" / "clip.svg").write_text('<svg xmlns="http://www.w3.org/2000/svg"><polygon points="0,0 4,0 2,3"/>'
+                                           "</svg>", encoding="utf-8")
+    (root / "catalog.toml").write_text("", encoding="utf-8")
+    assert main(["run", str(root), "--out", str(tmp_path / "out"), "--no-report"]) == 2
+    err = capsys.readouterr().err
+    assert "its drawings (sub/clip.svg) are parts only as [[part]] entries with planar = true" in err
+    assert "share mounted" not in err
+    (root / "catalog.toml").write_text('[[part]]\nfile = "sub/clip.svg"\nplanar = true\n', encoding="utf-8")
+    assert main(["run", str(root), "--out", str(tmp_path / "out"), "--no-report", "--jobs", "1"]) == 0
+    assert "1 parts: 1 ok" in capsys.readouterr().out
 
 
 # -- 10.9: what a run does not write is removed ------------------------------------------
