@@ -13,6 +13,7 @@ sorted in two kinds:
 """
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 import os
@@ -187,9 +188,20 @@ def _read_toml(path: Path) -> dict:
 
 
 def _check_keys(table: dict, allowed: set, where: str) -> None:
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise CatalogError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+    problem = _unknown_key(table, allowed)
+    if problem:
+        raise CatalogError(f"{where}: {problem}")
+
+
+def _unknown_key(table: dict, allowed) -> str | None:
+    """What is wrong with a table holding keys not in ``allowed`` (the first, and for a
+    misspelt one, such as comm or max_tilt, the key it most likely meant), or None."""
+    unknown = sorted(set(table) - set(allowed))
+    if not unknown:
+        return None
+    close = difflib.get_close_matches(unknown[0], sorted(allowed), n=1, cutoff=0.6)
+    meant = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown key {unknown[0]!r}{meant} (allowed: {', '.join(sorted(allowed))})"
 
 
 def _table(doc: dict, key: str, where: str) -> dict:
@@ -273,9 +285,9 @@ def _entry(entry: dict, number: int, root: Path, where: str) -> PartSpec:
 
 
 def _entry_values(entry: dict, pid: str, file: str) -> PartSpec:
-    unknown = sorted(set(entry) - _PART_KEYS)
-    if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_PART_KEYS))})")
+    problem = _unknown_key(entry, _PART_KEYS)
+    if problem:
+        raise ValueError(problem)
     inertia = _inertia(entry)
     notes = entry.get("notes")
     if notes is not None and not isinstance(notes, str):
@@ -340,9 +352,9 @@ def _inertia(entry: dict) -> tuple | None:
 def _section(value) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"'section' must be a table {{normal = [x, y, z], point = [x, y, z]}}, got {value!r}")
-    unknown = sorted(set(value) - _SECTION_KEYS)
-    if unknown:
-        raise ValueError(f"section: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_SECTION_KEYS))})")
+    problem = _unknown_key(value, _SECTION_KEYS)
+    if problem:
+        raise ValueError(f"section: {problem}")
     if "normal" not in value:
         raise ValueError("section needs a 'normal' = [x, y, z]")
     normal = _vector(value["normal"], "section.normal")
@@ -370,9 +382,9 @@ def _face_ids(value, key: str) -> list:
 def _target(value, dims: int = 3) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"'target' must be a table {{faces = [..]}} or {{normal = [x, y, z], tol_deg = ..}}, got {value!r}")
-    unknown = sorted(set(value) - _TARGET_KEYS)
-    if unknown:
-        raise ValueError(f"target: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_TARGET_KEYS))})")
+    problem = _unknown_key(value, _TARGET_KEYS)
+    if problem:
+        raise ValueError(f"target: {problem}")
     if ("faces" in value) == ("normal" in value):
         raise ValueError("target needs exactly one of 'faces' (face ids) or 'normal' (a direction)")
     if "faces" in value:

@@ -146,7 +146,7 @@ target = { normal = [0, 0, 1] }
 @pytest.mark.parametrize("text, key", [
     ("colour = 'red'", "colour"),
     ("[defaults]\nmodle = 'paper'", "modle"),
-    ("[feeder]\nmax_tilt = 60", "max_tilt"),
+    ("[feeder]\nmax_tilt = 60", "unknown key 'max_tilt'; did you mean 'max_tilt_deg'?"),
     ("[defaults]\nmodel = 3", "model"),
     ("[defaults]\nmodel = 'sideways'", "sideways"),
     ("[defaults]\nbudget = true", "budget"),
@@ -191,7 +191,8 @@ def test_missing_catalog_folder(tmp_path):
     ("com = [0, 0]", "'com' must be a list of 3"),
     ("com = 'middle'", "'com' must be a list of 3"),
     ("com = [0, 0, nan]", "'com' must be a list of 3"),
-    ("colour = 'red'", "unknown key 'colour'"),
+    ("colour = 'red'", "unknown key 'colour' (allowed: com,"),  # (nothing like it: no guess)
+    ("comm = [0, 0, 0]", "unknown key 'comm'; did you mean 'com'? (allowed: com,"),
     ("notes = 3", "'notes' must be a string"),
     ("initial = []", "'initial'"),
     ("initial = [-1]", "'initial'"),
@@ -199,7 +200,7 @@ def test_missing_catalog_folder(tmp_path):
     ("target = { faces = [1], normal = [0, 0, 1] }", "exactly one of"),
     ("target = { normal = [0, 0, 0] }", "zero vector"),
     ("target = { normal = [0, 0, 1], tol_deg = 0 }", "tol_deg"),
-    ("target = { face = [1] }", "unknown key 'face'"),
+    ("target = { face = [1] }", "target: unknown key 'face'; did you mean 'faces'?"),
 ])
 def test_bad_part_entry_is_that_parts_error(tmp_path, entry, words):
     write(tmp_path / "a.stl")
