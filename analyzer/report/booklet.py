@@ -61,11 +61,17 @@ def _n(x) -> str:
 
 
 def summary_text(run: RunView, rows) -> str:
+    """The summary page's text (also what the booklet's key stamps)."""
+    return "\n".join(sum(_summary_parts(run, rows), []))
+
+
+def _summary_parts(run: RunView, rows) -> tuple:
+    """(the lines above the table, the table's lines) of the summary page."""
     r = run.run
     t = run.totals
     # No run times: the booklet depends on the results alone, so re-running an unchanged
     # catalog leaves it as it is (index.html and run.json say when the run was).
-    lines = [f"analyzer {r.get('analyzer_version', '')}",
+    prose = [f"analyzer {r.get('analyzer_version', '')}",
              f"{t['parts']} parts: {t['ok']} analysed ({t['flagged']} flagged), {t['error']} failed; "
              f"{t['orientable']} can be oriented onto a single face",
              "planner: " + ", ".join(f"{k}={v}" for k, v in r.get("params", {}).items()),
@@ -75,7 +81,7 @@ def summary_text(run: RunView, rows) -> str:
              "odds, class diagram, operator's sheet; one if failed).", ""]
     head = (f"{'part':<36} {'status':<6} {'faces':>5} {'orient.':>7} {'wobbles':>7} {'window°':>8} {'reps':>5} "
             f"{'margin%':>7}  flags")
-    lines += [head, "-" * len(head)]
+    lines = [head, "-" * len(head)]
     for row in rows[:SUMMARY_ROWS]:
         v = row.values
         win = "" if v.get("min_window_deg") is None or not v.get("shortest_len") else deg(v["min_window_deg"])
@@ -85,7 +91,7 @@ def summary_text(run: RunView, rows) -> str:
                      f"{_n(v.get('repetitions')):>5} {margin:>7}  " + clip(", ".join(row.flags), 36))
     if len(rows) > SUMMARY_ROWS:
         lines.append(f"… and {len(rows) - SUMMARY_ROWS} more parts (see index.html)")
-    return "\n".join(lines)
+    return prose, lines
 
 
 def write_summary(run: RunView, rows, path: Path) -> Path:
@@ -94,10 +100,9 @@ def write_summary(run: RunView, rows, path: Path) -> Path:
     page = _header(doc.page(), "Parts-feeder design review", f"catalog {run.run.get('catalog', '')}")
     # The lines above the table wrap (the settings and flags of a run run long; clipped,
     # a feeder's min_yield was lost); the table's rows keep their columns and are clipped.
-    text = summary_text(run, rows).split("\n")
-    at = next((i for i, line in enumerate(text) if line.startswith("part ")), len(text))
-    prose = [piece for line in text[:at] for piece in _hard_wrap(line, "Courier", SUMMARY, LINE * PT)]
-    _lines(page, 1.17, "\n".join(prose + text[at:]), "Courier", SUMMARY)
+    prose, table = _summary_parts(run, rows)
+    wrapped = [piece for line in prose for piece in _hard_wrap(line, "Courier", SUMMARY, LINE * PT)]
+    _lines(page, 1.17, "\n".join(wrapped + table), "Courier", SUMMARY)
     return doc.save(path, Creator=CREATOR)
 
 
