@@ -8,11 +8,15 @@ rise passes stages s = 0, 1, ... starting at tilts 0 = phi_0(psi) < phi_1(psi) <
 wobble up to any theta in [phi_s, phi_{s+1}) ends, once the table is flat again, on the
 same face F_s(psi) (the descent from stage s does not depend on theta).  So o is a
 possible end of a wobble at theta iff some psi has theta in [phi_s(psi), phi_{s+1}(psi))
-with F_s(psi) = o.  On an interval of directions where the whole event sequence (every
-tip, pivot and rock-back of rise and descents: the *signature*) is constant, the phi_s are
-continuous, so that interval contributes [min phi_s, max phi_{s+1}).  (The state after a
-chain of tips is fixed by the edges it crossed, so only crossings, and "rolled away", enter
-the signature.)
+with F_s(psi) = o.  On an interval of directions where the *signature* (what fixes the
+state after every chain of tips of rise and descents) is constant, the phi_s are
+continuous, so that interval contributes [min phi_s, max phi_{s+1}).  The state after a
+chain is fixed by the rotation its crossings compose, so the signature hashes, per chain,
+its crossings as a reduced word (a crossing undone by the crossing back cancels:
+``dynamics.RigidPart.words``), or "rolled away"; rocking does not enter it.  (Hashing every
+crossing, a part rocking over an edge and back a varying number of times cut idler_riser's
+directions into thousands of runs of one state, each boundary bisected to PSI_TOL for
+nothing.)
 
 Directions: ``DIRECTIONS`` evenly spaced ones per face (angle 0 towards the nearest edge,
 so the grid turns with the part) plus the exact ones the geometry gives: towards every
