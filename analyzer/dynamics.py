@@ -620,14 +620,13 @@ def face_pairs(pairs: list) -> tuple:
 def descend(part: RigidPart, face, D, phi, loops: list | None = None):
     """Lower the table to flat from tilt phi: the weight point moves back towards the
     COM's foot; where the foot lies outside the face the part tips over the edge it
-    crosses.  Returns (final face, or -1 where the part rolled away; event hash).
+    crosses.  Returns the final face, or -1 where the part rolled away.
     ``loops``, if given, gets (particles, faces) pairs: the faces each particle that rolled
     away was on while it did."""
     face = np.array(face, dtype=np.int64)
     D = np.array(D, dtype=np.float64)
     phi = np.array(phi, dtype=np.float64)
     n = len(face)
-    sig = np.zeros(n, dtype=np.uint64)
     final = np.full(n, -1, dtype=np.int64)
     turned = np.zeros(n)
     alive = np.arange(n)
@@ -644,9 +643,10 @@ def descend(part: RigidPart, face, D, phi, loops: list | None = None):
         turned[alive[tilt < phi[alive] - SAME_TILT]] = 0.0
         phi[alive] = tilt
         visits = [] if loops is not None else None
-        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_in, sig[alive], turned[alive], visits)
-        face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
+        f, d, tumbled, _, t = settle(part, face[alive], D[alive], tilt, e_in, np.zeros(len(alive), dtype=np.uint64),
+                                     turned[alive], visits)
+        face[alive], D[alive], turned[alive] = f, d, t
         if loops is not None:
             loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
         alive = alive[~tumbled]
-    return final, sig
+    return final

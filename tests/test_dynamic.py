@@ -104,7 +104,7 @@ def _wobbles(part, face, D, theta):
     rows = np.flatnonzero(up.phi <= theta[up.pid])
     stage = np.zeros(len(face), dtype=np.int64)
     stage[up.pid[rows]] = rows  # rows are sorted by (particle, tilt): the last one wins
-    final, _ = dy.descend(part, up.face[stage], up.D[stage], up.phi[stage])
+    final = dy.descend(part, up.face[stage], up.D[stage], up.phi[stage])
     return np.where(up.tumbled[stage], ROLLS_AWAY, final)
 
 
