@@ -65,10 +65,6 @@ ENERGY_TOL = 1e-9
 VISITS_HELD = 1000
 
 _FNV = np.uint64(0x100000001B3)
-#: The prime of the signatures' words (``RigidPart.words``) and the seed they are drawn from.
-WORD_PRIME = 2 ** 31 - 1
-WORD_SEED = 20261225
-_IDENTITY_WORD = np.array([1, 0, 0, 1], dtype=np.uint64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,11 +86,6 @@ class RigidPart:
                rocking back from edge m - k onto src[m - k]), the new pivot edge (-1 if
                none lifts) and the fraction of kinetic energy kept.
     lossy:     every keep <= 1 (no impact adds energy; only rounding could break it).
-    words:     (k, 4) per directed edge, a 2 x 2 matrix of SL(2, Z_p), p = WORD_PRIME, row
-               by row: the reverse edge's is its inverse, so a chain's product of them
-               depends only on its crossings with every crossing undone by the crossing
-               back cancelled (the rotation they compose).  A signature hashes that product
-               (``Settling``).
     """
 
     normals: np.ndarray
@@ -118,7 +109,6 @@ class RigidPart:
     pivot: np.ndarray
     keep: np.ndarray
     lossy: bool
-    words: np.ndarray
     restitution: float
     size: float
     tol: float
@@ -168,8 +158,7 @@ def rigid_part(faces: Faces, com, gyration, restitution: float = RESTITUTION, st
     part = RigidPart(normals=normals, height=height, foot=foot, src=src, dst=dst, first=first, ends=ends,
                      outward=outward, dist=dist, beta=beta, cos_beta=np.cos(beta), sin_beta=np.sin(beta), rot=_rotations(u, beta), wc=wc, wa=wa, wb=wb,
                      w=np.stack([wa, wb, wc], axis=1),
-                     inertia=inertia, pivot=pivot, keep=keep, lossy=bool(np.all(keep <= 1.0)),
-                     words=_words(src, dst, faces.n), restitution=float(restitution),
+                     inertia=inertia, pivot=pivot, keep=keep, lossy=bool(np.all(keep <= 1.0)), restitution=float(restitution),
                      size=faces.size, tol=stable_tol * faces.size)
     for name in part.__dataclass_fields__:
         value = getattr(part, name)
@@ -185,31 +174,6 @@ def _rotations(u: np.ndarray, beta: np.ndarray) -> np.ndarray:
     cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -u[:, 2], u[:, 1], -u[:, 0]
     cross -= cross.transpose(0, 2, 1)
     return cb * np.eye(3) + sb * cross + (1 - cb) * u[:, :, None] * u[:, None, :]
-
-
-def _words(src, dst, n: int) -> np.ndarray:
-    """``RigidPart.words``: for each edge i < j the random matrix [[1 + xy, x], [y, 1]]
-    (a product of two shears, determinant 1), for j -> i its inverse [[1, -x], [-y, 1 + xy]];
-    x, y drawn from a fixed seed in edge order, so the same part gets the same words.  Two
-    chains whose reduced words differ have equal products with probability ~1/p^3."""
-    p = np.uint64(WORD_PRIME)
-    x, y = (np.random.default_rng(WORD_SEED).integers(1, WORD_PRIME, (2, len(src)))).astype(np.uint64)
-    rev = np.searchsorted(src * n + dst, dst * n + src)
-    key = np.minimum(np.arange(len(src)), rev)  # both directions draw the same x, y
-    x, y = x[key], y[key]
-    one, xy = np.ones_like(x), (np.uint64(1) + x * y % p) % p
-    fwd = (src < dst)[:, None]
-    words = np.where(fwd, np.stack([xy, x, y, one], axis=1), np.stack([one, (p - x) % p, (p - y) % p, xy], axis=1))
-    words.setflags(write=False)
-    return words
-
-
-def _word_times(w: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Row-wise 2 x 2 products w m mod WORD_PRIME ((r, 4) each, row by row): entries below
-    2^31, so every sum of two products stays below 2^63."""
-    p = np.uint64(WORD_PRIME)
-    return np.stack([(w[:, 0] * m[:, 0] + w[:, 1] * m[:, 2]) % p, (w[:, 0] * m[:, 1] + w[:, 1] * m[:, 3]) % p,
-                     (w[:, 2] * m[:, 0] + w[:, 3] * m[:, 2]) % p, (w[:, 2] * m[:, 1] + w[:, 3] * m[:, 3]) % p], axis=1)
 
 
 def _impacts(src, dst, first, u, vel, J, inertia, restitution):
@@ -338,8 +302,7 @@ def settle(part: RigidPart, face, D, phi, edge, sig, turned=None, visits: list |
     its fixed tilt ``phi`` and moves until it rests.  Returns (face, D, tumbled, sig,
     turned): the face it rests on, the downhill direction carried into that face's plane,
     whether it rolled away instead (then face is its last one), the signature with the
-    product of the crossed edges' words hashed in (it determines face and D: a crossing
-    undone by the crossing back does not enter it, nor does rocking), and the
+    edges crossed hashed in (they determine face and D; rocking does not enter it), and the
     total angle turned at this tilt (``turned``: what it turned before).  ``visits``, if
     given, gets (particles, faces) pairs: every face each particle was on."""
     face = np.array(face, dtype=np.int64)
@@ -379,8 +342,8 @@ class Settling:
 
     _ROWS = {"ids": ((), np.int64), "face": ((), np.int64), "tip": ((), np.int64), "motion": ((), np.int64),
              "tips": ((), np.int64), "impacts": ((), np.int64), "D": ((3,), np.float64), "G": ((3,), np.float64),
-             "cph": ((1,), np.float64), "sph": ((1,), np.float64),
-             "start_sig": ((), np.uint64), "word": ((4,), np.uint64), "energy": ((), np.float64), "turned": ((), np.float64),
+             "cph": ((1,), np.float64), "sph": ((1,), np.float64), "sig": ((), np.uint64),
+             "start_sig": ((), np.uint64), "energy": ((), np.float64), "turned": ((), np.float64),
              "active": ((), bool)}
 
     def __getattr__(self, name):
@@ -399,7 +362,7 @@ class Settling:
         cph, sph = np.cos(phi)[:, None], np.sin(phi)[:, None]
         sig = np.array(sig, dtype=np.uint64)
         new = dict(ids=ids, face=face, tip=edge, motion=-1, tips=0, impacts=0, D=D,
-                   G=cph * self.part.normals[face] + sph * D, cph=cph, sph=sph, start_sig=sig, word=_IDENTITY_WORD,
+                   G=cph * self.part.normals[face] + sph * D, cph=cph, sph=sph, sig=sig, start_sig=sig,
                    energy=0.0, turned=turned, active=True)
         end = self.rows + n
         if end > len(self._store["ids"]):
@@ -424,7 +387,7 @@ class Settling:
             for x in self._store.values():
                 x[:len(live)] = x[live]
             self.rows = len(live)
-        ids, f, Dw, Gw, word, tw = self.ids, self.face, self.D, self.G, self.word, self.turned
+        ids, f, Dw, Gw, sw, tw = self.ids, self.face, self.D, self.G, self.sig, self.turned
         cph, sph, tip, motion, energy, tips, impacts = self.cph, self.sph, self.tip, self.motion, self.energy, self.tips, self.impacts
         active, visits = self.active, self.visits
         stopped = []
@@ -448,7 +411,7 @@ class Settling:
             _cross(part, go, d, f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
             if visits is not None:
                 visits.append((ids[go], f[go].copy()))
-            word[go] = _word_times(word[go], part.words[d])
+            sw[go] = _mix(sw[go], 1, d)
             tip[go] = -1
         # Landings: impact, then over the new pivot or back onto the face.
         moving = np.flatnonzero(active & (motion >= 0))
@@ -472,7 +435,7 @@ class Settling:
                 _cross(part, up, piv[over], f, Dw, Gw, cph, sph, motion, tw, tips, impacts)
                 if visits is not None:
                     visits.append((ids[up], f[up].copy()))
-                word[up] = _word_times(word[up], part.words[piv[over]])
+                sw[up] = _mix(sw[up], 2, piv[over])
                 back = go_on[~over]
                 energy[back] = kept[~over]
                 motion[back] = piv[~over] + part.k
@@ -493,9 +456,7 @@ class Settling:
         tumbled[len(rows) - len(away):] = True
         # Where it went is what matters, not how it got there: a part that rolls away has
         # only that in its signature.
-        out_sig = self.start_sig[rows]
-        for c in range(4):
-            out_sig = (out_sig * _FNV) ^ word[rows, c]
+        out_sig = sw[rows]
         out_sig[tumbled] = _mix(self.start_sig[away], 4, np.zeros(len(away), dtype=np.int64))
         return ids[rows], f[rows], Dw[rows], tumbled, out_sig, tw[rows]
 
@@ -620,13 +581,14 @@ def face_pairs(pairs: list) -> tuple:
 def descend(part: RigidPart, face, D, phi, loops: list | None = None):
     """Lower the table to flat from tilt phi: the weight point moves back towards the
     COM's foot; where the foot lies outside the face the part tips over the edge it
-    crosses.  Returns the final face, or -1 where the part rolled away.
+    crosses.  Returns (final face, or -1 where the part rolled away; event hash).
     ``loops``, if given, gets (particles, faces) pairs: the faces each particle that rolled
     away was on while it did."""
     face = np.array(face, dtype=np.int64)
     D = np.array(D, dtype=np.float64)
     phi = np.array(phi, dtype=np.float64)
     n = len(face)
+    sig = np.zeros(n, dtype=np.uint64)
     final = np.full(n, -1, dtype=np.int64)
     turned = np.zeros(n)
     alive = np.arange(n)
@@ -643,10 +605,9 @@ def descend(part: RigidPart, face, D, phi, loops: list | None = None):
         turned[alive[tilt < phi[alive] - SAME_TILT]] = 0.0
         phi[alive] = tilt
         visits = [] if loops is not None else None
-        f, d, tumbled, _, t = settle(part, face[alive], D[alive], tilt, e_in, np.zeros(len(alive), dtype=np.uint64),
-                                     turned[alive], visits)
-        face[alive], D[alive], turned[alive] = f, d, t
+        f, d, tumbled, s, t = settle(part, face[alive], D[alive], tilt, e_in, sig[alive], turned[alive], visits)
+        face[alive], D[alive], sig[alive], turned[alive] = f, d, s, t
         if loops is not None:
             loops += [(alive[i[tumbled[i]]], fc[tumbled[i]]) for i, fc in visits]
         alive = alive[~tumbled]
-    return final
+    return final, sig

@@ -8,15 +8,11 @@ rise passes stages s = 0, 1, ... starting at tilts 0 = phi_0(psi) < phi_1(psi) <
 wobble up to any theta in [phi_s, phi_{s+1}) ends, once the table is flat again, on the
 same face F_s(psi) (the descent from stage s does not depend on theta).  So o is a
 possible end of a wobble at theta iff some psi has theta in [phi_s(psi), phi_{s+1}(psi))
-with F_s(psi) = o.  On an interval of directions where the *signature* (what fixes the
-state after every chain of tips of the rise, and every stage's final face) is constant,
-the phi_s are continuous, so that interval contributes [min phi_s, max phi_{s+1}).  The
-state after a chain is fixed by the rotation its crossings compose, so the signature
-hashes, per chain, its crossings as a reduced word (a crossing undone by the crossing back
-cancels: ``dynamics.RigidPart.words``), or "rolled away"; rocking does not enter it, nor
-does how a descent reaches its final face.  (Hashing every crossing of rise and descents, a
-part rocking over an edge and back a varying number of times cut idler_riser's directions
-into thousands of runs of one state, each boundary bisected to PSI_TOL for nothing.)
+with F_s(psi) = o.  On an interval of directions where the whole event sequence (every
+tip, pivot and rock-back of rise and descents: the *signature*) is constant, the phi_s are
+continuous, so that interval contributes [min phi_s, max phi_{s+1}).  (The state after a
+chain of tips is fixed by the edges it crossed, so only crossings, and "rolled away", enter
+the signature.)
 
 Directions: ``DIRECTIONS`` evenly spaced ones per face (angle 0 towards the nearest edge,
 so the grid turns with the part) plus the exact ones the geometry gives: towards every
@@ -114,8 +110,9 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
     # A stage whose rise rolls the part away ends there (ROLLS_AWAY): only the others descend.
     down = np.flatnonzero(~up.tumbled)
     final = np.full(len(up.pid), ROLLS_AWAY, dtype=np.int64)
+    desc = np.zeros(len(up.pid), dtype=np.uint64)
     loops = []
-    final[down] = descend(part, up.face[down], up.D[down], up.phi[down], loops)
+    final[down], desc[down] = descend(part, up.face[down], up.D[down], up.phi[down], loops)
     # The faces rolled over: the rise's (by particle, on its last row) or the descent's.
     down_row, down_face = face_pairs(loops)
     tumbled_row = np.flatnonzero(up.tumbled)
@@ -124,8 +121,7 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
     away_row = np.concatenate([row_of[up.loop_pid], down[down_row]])
     away_face = np.concatenate([up.loop_face, down_face])
     by_row = np.lexsort((away_face, away_row))
-    # The sample's signature: its rise's, then each stage's final face, in order (how the
-    # descent got there does not matter: the table reads only where it ends).
+    # The sample's signature: its rise's, then each stage's descent's, in order.
     sig = up.sig.copy()
     order = np.arange(len(up.pid))
     starts = np.searchsorted(up.pid, np.arange(len(face)))
@@ -133,7 +129,7 @@ def simulate(part: RigidPart, face, psi, bases) -> Samples:
     for s in range(int(count.max(initial=0))):
         has = count > s
         row = order[starts[has] + s]
-        sig[has] = (sig[has] * np.uint64(0x100000001B3)) ^ np.uint64(s + 1) ^ final[row].astype(np.uint64)
+        sig[has] = (sig[has] * np.uint64(0x100000001B3)) ^ (desc[row] + np.uint64(s + 1)) ^ final[row].astype(np.uint64)
     return Samples(face=face, psi=psi, sig=sig, stage_of=up.pid, stage_phi=up.phi, stage_final=final,
                    away_row=away_row[by_row], away_face=away_face[by_row])
 

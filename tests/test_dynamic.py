@@ -104,7 +104,7 @@ def _wobbles(part, face, D, theta):
     rows = np.flatnonzero(up.phi <= theta[up.pid])
     stage = np.zeros(len(face), dtype=np.int64)
     stage[up.pid[rows]] = rows  # rows are sorted by (particle, tilt): the last one wins
-    final = dy.descend(part, up.face[stage], up.D[stage], up.phi[stage])
+    final, _ = dy.descend(part, up.face[stage], up.D[stage], up.phi[stage])
     return np.where(up.tumbled[stage], ROLLS_AWAY, final)
 
 
@@ -196,59 +196,3 @@ def test_inertia_override_must_be_a_rigid_body():
         analyze_part(box(), params=PlanParams(model="dynamic"), inertia=np.diag([1.0, 1.0, 3.0]))
     with pytest.raises(ValueError, match="restitution"):
         PlanParams(model="dynamic", restitution=1.5)
-
-
-def test_signature_boundaries_are_changes_of_state():
-    """A signature stands for the state after each chain of tips (face and carried
-    downhill direction), so neighbouring directions whose signatures differ differ in
-    what the wobble table reads: the number of stages, a stage's final face, or a jump of a
-    stage's tilt.  (Hashing every crossing instead, a part that rocks over an edge and back
-    a varying number of times splits runs of one state: 67 such boundaries here.)"""
-    from analyzer import sweep
-
-    points = random_polytope(np.random.default_rng(2), 14)
-    mesh = trimesh.Trimesh(points).convex_hull
-    faces, part, com = rigid(mesh, com=np.full(3, 0.01))
-    samples = sweep.sample_wobbles(part, np.flatnonzero(transition_angles(faces, com).stable))
-    order = np.lexsort((samples.psi, samples.face))
-    nxt = sweep._next_in_face(samples.face[order])
-    starts = np.searchsorted(samples.stage_of, np.arange(len(samples.face)))
-    ends = np.r_[starts[1:], len(samples.stage_of)]
-    boundaries = np.flatnonzero(samples.sig[order] != samples.sig[order][nxt])
-    assert len(boundaries) > 50
-    for k in boundaries.tolist():
-        a, b = int(order[k]), int(order[nxt[k]])
-        tilts = samples.stage_phi[starts[a]:ends[a]], samples.stage_phi[starts[b]:ends[b]]
-        finals = samples.stage_final[starts[a]:ends[a]], samples.stage_final[starts[b]:ends[b]]
-        same = (len(tilts[0]) == len(tilts[1]) and np.array_equal(*finals)
-                and np.abs(tilts[0] - tilts[1]).max() < 1e-6)
-        assert not same, (samples.face[a], samples.psi[a], samples.psi[b])
-
-
-def test_edge_words_cancel_a_crossing_undone():
-    """The signature's words: the reverse edge's word is the inverse, so a chain with a
-    crossing and the crossing back has the product of the chain without them; distinct
-    reduced chains have distinct products."""
-    mesh = trimesh.Trimesh(random_polytope(np.random.default_rng(5), 16)).convex_hull
-    _, part, _ = rigid(mesh)
-    rev = np.searchsorted(part.src * part.n + part.dst, part.dst * part.n + part.src)
-    rng = np.random.default_rng(0)
-
-    def product(chain):
-        w = np.array([[1, 0, 0, 1]], dtype=np.uint64)
-        for d in chain:
-            w = dy._word_times(w, part.words[[d]])
-        return tuple(w[0].tolist())
-
-    assert product([]) == (1, 0, 0, 1)
-    seen = {}
-    for _ in range(200):
-        chain = rng.integers(0, part.k, rng.integers(1, 8)).tolist()
-        d = int(rng.integers(0, part.k))
-        cut = int(rng.integers(0, len(chain) + 1))
-        assert product(chain[:cut] + [d, int(rev[d])] + chain[cut:]) == product(chain)
-        reduced = []
-        for e in chain:
-            reduced = reduced[:-1] if reduced and rev[reduced[-1]] == e else reduced + [e]
-        seen.setdefault(product(chain), set()).add(tuple(reduced))
-    assert all(len(v) == 1 for v in seen.values())

@@ -61,7 +61,8 @@ def test_rocking_to_rest_is_stopping_below_the_lowest_barrier(idler):
     fast, plain = dy.rise(part, face, D), dy.rise(stops, face, D)
     for name in fast.__dataclass_fields__:
         assert same(getattr(fast, name), getattr(plain, name)), name
-    assert same(dy.descend(part, fast.face, fast.D, fast.phi), dy.descend(stops, fast.face, fast.D, fast.phi))
+    for a, b in zip(dy.descend(part, fast.face, fast.D, fast.phi), dy.descend(stops, fast.face, fast.D, fast.phi)):
+        assert same(a, b)
 
 
 def start_directions(part, resting, per_face: int):

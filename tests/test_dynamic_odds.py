@@ -56,7 +56,7 @@ def one_wobble(part, face: int, tilt: float, psi: np.ndarray) -> np.ndarray:
     started = up.phi <= tilt
     last = started & np.r_[(up.pid[1:] != up.pid[:-1]) | ~started[1:], True]
     pid = up.pid[last]
-    final = dy.descend(part, up.face[last], up.D[last], np.full(len(pid), tilt))
+    final, _ = dy.descend(part, up.face[last], up.D[last], np.full(len(pid), tilt))
     final[up.tumbled[last]] = ROLLS_AWAY
     out = np.empty(len(psi), dtype=np.int64)
     out[pid] = final
