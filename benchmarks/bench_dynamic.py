@@ -7,9 +7,11 @@ belief search ranks equally short strategies by; timed inside the same call) wit
 ratio to the rest (issue 14's target: at most 0.5).
 
 Parts: the demo catalog's tetrahedron, pebble, L-bracket and coin, and random polytopes
-``random_polytope(default_rng(seed), n)`` of n = 12, 30, 100 points (seeds 1, 2, 3).
+``random_polytope(default_rng(seed), n)`` of n = 12, 30, 100 points (seeds 1, 2, 3); with
+--cad, the filleted CAD parts of tests/meshes (round.stl, plate_holes.STL, idler_riser.STL,
+and busted.STL with --big), where the dynamic sweep meets long chains of tips.
 
-Usage: python benchmarks/bench_dynamic.py [--big]   (--big adds a 400-point polytope)
+Usage: python benchmarks/bench_dynamic.py [--big] [--cad]   (--big adds a 400-point polytope)
 """
 from __future__ import annotations
 
@@ -55,6 +57,7 @@ def timed(src, com, model):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--big", action="store_true")
+    ap.add_argument("--cad", action="store_true")
     args = ap.parse_args()
     coin = Coin()
     parts = [(name, ROOT / "catalogs" / "demo" / f"{name}.stl", None)
@@ -62,6 +65,9 @@ def main() -> None:
     parts.append(("coin", coin.mesh(), coin.com))
     sizes = [(1, 12), (2, 30), (3, 100)] + ([(4, 400)] if args.big else [])
     parts += [(f"polytope {n} (seed {seed})", random_polytope(np.random.default_rng(seed), n), None) for seed, n in sizes]
+    if args.cad:
+        names = ["round.stl", "plate_holes.STL", "idler_riser.STL"] + (["busted.STL"] if args.big else [])
+        parts += [(name, ROOT / "tests" / "meshes" / name, None) for name in names]
     print(f"{'part':<26} {'faces':>5} {'resting':>7} {'actions':>7} {'physical s':>10} {'dynamic s':>9} {'ratio':>7}"
           f" {'odds s':>7} {'odds/rest':>9}")
     for name, src, com in parts:
