@@ -19,8 +19,9 @@ so the grid turns with the part) plus the exact ones the geometry gives: towards
 corner from each side (where the first tip changes edge) and perpendicular to every edge
 (where the first tip's tilt is smallest: the physical model's angle).  Between two
 neighbouring directions with different signatures the boundary is narrowed down to
-``PSI_TOL`` by bisection.  Assumed, and not checked: no run of directions narrower than the grid step
-hides between two directions with equal signatures.
+``PSI_TOL`` by bisection.  Assumed: no run of directions narrower than the grid step hides
+between two directions with equal signatures (measured, and only nearly so:
+validation/sweep_convergence.py).
 """
 from __future__ import annotations
 
@@ -30,8 +31,10 @@ import numpy as np
 
 from .dynamics import HALF_PI, RigidPart, descend, face_pairs, rise
 
-#: Evenly spaced downhill directions per resting face (0.5 degree apart).
-DIRECTIONS = 720
+#: Evenly spaced downhill directions per resting face (0.125 degree apart; against 8 times as
+#: many, 720 left the demo pebble's table without one transition over 3.58 degrees of tilt,
+#: this grid at most 0.46 degrees on the parts of validation/sweep_convergence.py).
+DIRECTIONS = 2880
 #: Boundaries between signatures are narrowed to this width (radians).
 PSI_TOL = 1e-7
 #: New directions per boundary and round of refinement (1: bisection, the fewest in all).
