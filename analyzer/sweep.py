@@ -32,8 +32,9 @@ import numpy as np
 from .dynamics import HALF_PI, RigidPart, descend, face_pairs, rise
 
 #: Evenly spaced downhill directions per resting face (0.125 degree apart; against 8 times as
-#: many, 720 left the demo pebble's table without one transition over 3.58 degrees of tilt,
-#: this grid at most 0.46 degrees on the parts of validation/sweep_convergence.py).
+#: many, 720 left the demo pebble's table without one transition over 3.58 degrees of tilt;
+#: against 4 times as many this grid lacks at most 0.46 degrees on the parts of
+#: validation/sweep_convergence.py).
 DIRECTIONS = 2880
 #: Boundaries between signatures are narrowed to this width (radians).
 PSI_TOL = 1e-7
