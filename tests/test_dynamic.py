@@ -196,3 +196,28 @@ def test_inertia_override_must_be_a_rigid_body():
         analyze_part(box(), params=PlanParams(model="dynamic"), inertia=np.diag([1.0, 1.0, 3.0]))
     with pytest.raises(ValueError, match="restitution"):
         PlanParams(model="dynamic", restitution=1.5)
+
+
+def test_sweep_grid_is_fine_enough_for_the_pebble(monkeypatch):
+    """With the sweep's grid, the demo pebble's wobble table allows every move that four
+    times as many directions find, up to 0.1° at the ends of its tilt ranges (720
+    directions, the grid before, lacked 10 -> 13 from 42.03° to 45.61°: validation/README.md,
+    "Does the sweep converge")."""
+    from pathlib import Path
+
+    from analyzer import sweep
+
+    mesh = trimesh.load(Path(__file__).resolve().parent.parent / "catalogs" / "demo" / "misc" / "pebble.stl")
+    faces, part, com = rigid(mesh)
+    resting = np.flatnonzero(transition_angles(faces, com).stable)
+    coarse = wobble_table(part, resting)
+    monkeypatch.setattr(sweep, "DIRECTIONS", 4 * sweep.DIRECTIONS)
+    fine = wobble_table(part, resting)
+    tol = math.radians(0.1)
+    for f, o, lo, hi in zip(fine.face, fine.outcome, fine.lo, fine.hi):
+        mine = (coarse.face == f) & (coarse.outcome == o)
+        reach = lo + tol  # covered up to here
+        for a, b in sorted(zip(coarse.lo[mine], coarse.hi[mine])):
+            if a <= reach:
+                reach = max(reach, b)
+        assert reach >= hi - tol, (int(f), int(o), math.degrees(lo), math.degrees(hi), math.degrees(reach))
