@@ -136,7 +136,7 @@ def _analysis(analyze, task: dict, finish) -> dict:
 
 
 #: What a part stopped at the time limit under the dynamic model is told (its sweep, not
-#: the file, is what takes long: busted.STL's 1,883-face hull takes 473 s of CPU).
+#: the file, is what takes long: busted.STL's 1,883-face hull takes 555 s of CPU).
 DYNAMIC_TIME_HINT = ("; the dynamic model follows every downhill direction of every resting face and takes minutes "
                      "on hulls of many thin facets (README, \"Transition angles\"): raise the limit (--timeout, "
                      "catalog.toml's time_limit_s) or use the physical model (--model physical)")
@@ -153,7 +153,6 @@ def _supervised(part_id: str, task: dict, limit_s: float, memory_limit_mb: float
     if error.startswith(TIME_LIMIT_STOP) and task["params"]["model"] == "dynamic":
         error += DYNAMIC_TIME_HINT
     return part_id, {"status": "error", "error": error, "seconds": res["seconds"]}
-
 
 
 def _drawings_hint(root: Path) -> str:

@@ -302,11 +302,20 @@ def disagreement_lines(doc: dict, entry: dict) -> list:
             f"({_percent(d['share'])} of parts then) to {faces_text(d['physics'])}, not to {faces_text(d['plan'])} as the "
             "plan counts on (docs/theory.md, \"Kernel check\")" for d in disagreements(doc, entry)]
 
+
 def feeder_has_own_outcomes(doc: dict) -> bool:
     """Whether the feeder's own levels force face sets the geometric outcomes do not list
     (the answer's "Within this feeder's limits" block; a planar document's too)."""
     geometric = [o["faces"] for o in doc["outcomes"]]
     return any(o["faces"] not in geometric for o in doc["feasible_outcomes"])
+
+
+def infeasible_line(doc: dict) -> str:
+    """The answer's line under a recommended strategy the feeder cannot perform (the 3-D
+    and the planar answer; the page and the booklet say so too)."""
+    return ("  not within this feeder's limits: the flags below say which step it cannot perform"
+            + ("; what it can do is listed under \"Within this feeder's limits\" below"
+               if feeder_has_own_outcomes(doc) else ""))
 
 
 def answer(doc: dict, name: str) -> list:
@@ -326,10 +335,8 @@ def answer(doc: dict, name: str) -> list:
         out.append(f"Recommended: {_wobbles(best['length'])} leaving the part {_where(doc, best['faces'], best['poses'])} "
                    f"({best['reason']})")
         out += ["  " + s for s in _steps(best)] or ["  nothing to do: the part already rests there"]
-        if not best["feasible"]:  # (the page and the booklet say so too)
-            out.append("  not within this feeder's limits: the flags below say which step it cannot perform"
-                       + ("; what it can do is listed under \"Within this feeder's limits\" below"
-                          if feeder_has_own_outcomes(doc) else ""))
+        if not best["feasible"]:
+            out.append(infeasible_line(doc))
         if best.get("yield") is not None:
             cycle = "" if best["cycle_s"] is None else f", {best['cycle_s']:.4g} s per part at {fd['wobble_s']:g} s a wobble"
             out.append(f"  ends on {ends_on(best) or faces_text(best['faces'])}; {_repetitions(best['repetitions'])} "

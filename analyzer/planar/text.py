@@ -8,7 +8,7 @@ says, in the words of the 3-D answer (``analyzer/text.py``).  Degrees; tilts sig
 """
 from __future__ import annotations
 
-from ..text import feeder_has_own_outcomes
+from ..text import feeder_has_own_outcomes, infeasible_line
 
 
 def edges_text(ids, limit: int = 12) -> str:
@@ -69,10 +69,8 @@ def answer(doc: dict, name: str) -> list:
         out.append(f"Recommended: {_tilts(best['length'])} leaving the part on {edges_text(best['faces'])} "
                    f"({best['reason']})")
         out += ["  " + s for s in steps_text(best)] or ["  nothing to do: the part already rests there"]
-        if not best["feasible"]:  # (as the 3-D answer and the page say)
-            out.append("  not within this feeder's limits: the flags below say which step it cannot perform"
-                       + ("; what it can do is listed under \"Within this feeder's limits\" below"
-                          if feeder_has_own_outcomes(doc) else ""))
+        if not best["feasible"]:
+            out.append(infeasible_line(doc))
         m = best["com_margin"]
         out.append(f"  centre-of-mass margin {m['radius']:.4g} ({100 * m['relative']:.3g}% of the part's size); "
                    f"beyond it {m['limit']}")
